@@ -1,0 +1,53 @@
+"""The ``textile-dsl`` command line: check, compile, generate, ensemble, calibrate, plot, WIF.
+
+Each subcommand lives in its own module exposing ``register(subparsers)``; the
+handler it sets as ``func`` returns an exit code.  User errors
+(:class:`~textile_dsl.errors.TextileError`) are printed without a traceback and
+give a non-zero exit code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+
+from ..errors import TextileError
+
+__all__ = ["main", "build_parser"]
+
+#: subcommand modules, in the order ``--help`` lists them
+COMMAND_MODULES = ("check", "compile_cmd", "generate", "ensemble", "calibrate", "plot", "wif")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="textile-dsl",
+        description="Virtual textile composite specimens from .tex architecture files "
+                    "(Rinaldi et al. 2012).",
+    )
+    parser.add_argument("--version", action="version", version=f"textile-dsl {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMAND_MODULES:
+        modname = f"{__name__}.{name}"
+        if importlib.util.find_spec(modname) is None:
+            continue
+        importlib.import_module(modname).register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except TextileError as exc:
+        print(exc.format(), file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,63 @@
+"""Argument helpers shared by the subcommands: architecture lookup, ``NXxNY`` options."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from .._util import resource_dir
+from ..errors import OptionError
+
+__all__ = ["resolve_architecture", "bundled_architectures", "parse_pair", "add_specimen_size_args",
+           "specimen_size_from_args"]
+
+
+def bundled_architectures() -> list[str]:
+    """Names of the ``.tex`` files shipped in ``architectures/``."""
+    return sorted(p.stem for p in resource_dir("architectures").glob("*.tex"))
+
+
+def resolve_architecture(arg: str) -> Path:
+    """A path to an existing file, or a bare bundled name (``angle_interlock``)."""
+    p = Path(arg)
+    if p.is_file():
+        return p
+    if p.suffix in ("", ".tex") and p.parent == Path("."):
+        bundled = resource_dir("architectures") / f"{p.stem}.tex"
+        if bundled.is_file():
+            return bundled
+    names = ", ".join(bundled_architectures())
+    raise OptionError(f"no such architecture file: {arg!r} (bundled architectures: {names})")
+
+
+_PAIR = re.compile(r"^\s*([0-9]*\.?[0-9]+)\s*[xX\u00d7]\s*([0-9]*\.?[0-9]+)\s*$")
+
+
+def parse_pair(text: str, what: str, integer: bool = False) -> tuple:
+    """Parse ``"2x1"`` (or ``2.5x1``) into a pair of positive numbers."""
+    m = _PAIR.match(text or "")
+    if not m:
+        raise OptionError(f"{what} must look like NXxNY (for example 2x1), not {text!r}")
+    a, b = float(m.group(1)), float(m.group(2))
+    if a <= 0 or b <= 0:
+        raise OptionError(f"{what} must be positive, not {text!r}")
+    if integer:
+        if a != int(a) or b != int(b):
+            raise OptionError(f"{what} must be whole numbers, not {text!r}")
+        return int(a), int(b)
+    return a, b
+
+
+def add_specimen_size_args(p) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--cells", default=None, metavar="NXxNY",
+                   help="specimen size in unit cells (default 1x1)")
+    g.add_argument("--size", default=None, metavar="LXxLY",
+                   help="specimen size in mm, e.g. 100x100")
+
+
+def specimen_size_from_args(args) -> dict:
+    """Keyword arguments (``cells=`` or ``size=``) for ``compile_topology``."""
+    if getattr(args, "size", None):
+        return {"size": parse_pair(args.size, "--size")}
+    return {"cells": parse_pair(args.cells or "1x1", "--cells")}

@@ -1,0 +1,148 @@
+"""One exception hierarchy for everything textile-dsl reports to a user.
+
+Every error a user can cause derives from :class:`TextileError`.  Errors tied to a
+place in a ``.tex`` file carry a :class:`SourceSpan` and render, miniwdl-style, as::
+
+    plain_weave.tex:7:12: error: expected ';' or '}' after 2.0
+        tows 2 spacing 2.0 warp
+                           ^^^^
+      hint: ...
+
+The CLI catches :class:`TextileError` (never anything broader for user input) and
+exits non-zero without a traceback.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "SourceSpan",
+    "TextileError",
+    "DSLError",
+    "DSLSyntaxError",
+    "DSLSemanticError",
+    "MultipleDSLErrors",
+    "LimitError",
+    "TopologyError",
+    "GeneratorError",
+    "OptionError",
+    "FormatError",
+]
+
+
+@dataclass(frozen=True)
+class SourceSpan:
+    """A 1-based, inclusive-start, exclusive-end region of a source file."""
+
+    file: str
+    line: int
+    column: int
+    end_line: int | None = None
+    end_column: int | None = None
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+class TextileError(Exception):
+    """Base of every error textile-dsl raises for bad input or impossible requests."""
+
+    exit_code = 2
+
+    def format(self, color: bool = False) -> str:  # noqa: ARG002 - uniform signature
+        return f"error: {self}"
+
+
+class DSLError(TextileError):
+    """An error located in a ``.tex`` source file.
+
+    Parameters
+    ----------
+    message : str
+        Plain-English statement of what is wrong (no internal token names).
+    span : SourceSpan or None
+        Where it is.
+    hint : str or None
+        The likely fix ("did you mean 'warp'?").
+    source : str or None
+        The full source text, used to print the offending line.
+    """
+
+    kind = "error"
+
+    def __init__(self, message: str, span: SourceSpan | None = None, hint: str | None = None,
+                 source: str | None = None):
+        super().__init__(message)
+        self.message = message
+        self.span = span
+        self.hint = hint
+        self.source = source
+
+    def __str__(self) -> str:
+        where = f"{self.span}: " if self.span else ""
+        return f"{where}{self.message}"
+
+    def format(self, color: bool = False) -> str:  # noqa: ARG002
+        head = f"{self.span}: {self.kind}: {self.message}" if self.span else f"{self.kind}: {self.message}"
+        lines = [head]
+        if self.span is not None and self.source is not None:
+            src_lines = self.source.splitlines()
+            if 1 <= self.span.line <= len(src_lines):
+                text = src_lines[self.span.line - 1].expandtabs(1)
+                lines.append("    " + text)
+                start = max(self.span.column, 1)
+                if self.span.end_line == self.span.line and self.span.end_column and self.span.end_column > start:
+                    width = self.span.end_column - start
+                else:
+                    width = 1
+                width = max(1, min(width, max(1, len(text) - start + 1)))
+                lines.append("    " + " " * (start - 1) + "^" * width)
+        if self.hint:
+            lines.append(f"  hint: {self.hint}")
+        return "\n".join(lines)
+
+
+class DSLSyntaxError(DSLError):
+    """The file does not follow the grammar."""
+
+
+class DSLSemanticError(DSLError):
+    """The file parses but means something invalid (unknown genus, negative area, ...)."""
+
+
+class MultipleDSLErrors(TextileError):
+    """Several semantic errors found in one pass; all are reported at once."""
+
+    def __init__(self, errors: list[DSLError]):
+        self.errors = list(errors)
+        super().__init__(f"{len(self.errors)} error(s)")
+
+    def __str__(self) -> str:
+        return "\n".join(str(e) for e in self.errors)
+
+    def format(self, color: bool = False) -> str:
+        body = "\n".join(e.format(color) for e in self.errors)
+        return f"{body}\n{len(self.errors)} error(s)"
+
+
+class LimitError(TextileError):
+    """A request exceeds a documented size limit; refused before any allocation."""
+
+
+class TopologyError(TextileError):
+    """The compiled topology violates the one-crossover rule or stacking consistency."""
+
+    exit_code = 1
+
+
+class GeneratorError(TextileError):
+    """The generator could not produce a valid specimen."""
+
+
+class OptionError(TextileError):
+    """A command-line or API option is malformed (``--cells 2by1``)."""
+
+
+class FormatError(TextileError):
+    """A data file (npz, WIF, ...) is malformed."""

@@ -1,0 +1,1 @@
+"""File formats: one module per format (npz, json, vtu/msh via meshio, Abaqus inp, voxels, WIF)."""

@@ -1,0 +1,97 @@
+"""``topology.npz`` and ``specimen.npz`` (keys documented in ``docs/formats.md``).
+
+Both files are plain ``numpy.savez_compressed`` archives, written atomically,
+and loadable with ``numpy.load(path)`` alone.  Bytes are reproducible: the same
+topology/specimen gives the same file (zip timestamps are fixed by numpy).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .._util import atomic_path
+from ..errors import FormatError
+from ..specimen import Occupancy, Specimen
+from ..topology import TOPOLOGY_KEYS, Topology
+
+__all__ = ["topology_arrays", "specimen_arrays", "save_topology", "save_specimen", "load_arrays",
+           "load_specimen", "SPECIMEN_KEYS"]
+
+SPECIMEN_KEYS = TOPOLOGY_KEYS + ("x", "y", "occ_tow", "occ_i", "occ_j", "occ_zlo", "occ_zhi", "seed")
+
+
+def topology_arrays(topo: Topology) -> dict[str, np.ndarray]:
+    arrays = topo.to_arrays()
+    arch = topo.architecture
+    arrays["cells"] = np.asarray(topo.cells, dtype=np.float64)
+    arrays["size"] = np.asarray(topo.size, dtype=np.float64)
+    arrays["tow_index"] = np.asarray(topo.tow_index, dtype=np.int64)
+    arrays["tow_phase"] = np.asarray(topo.tow_phase, dtype=np.float64)
+    arrays["tow_normal"] = np.asarray(topo.tow_normal, dtype=np.float64)
+    arrays["architecture_name"] = np.asarray(arch.name)
+    arrays["architecture_source"] = np.asarray(arch.source_text or "")
+    return arrays
+
+
+def specimen_arrays(spec: Specimen) -> dict[str, np.ndarray]:
+    arrays = topology_arrays(spec.topology)
+    arrays["x"] = np.asarray(spec.x, dtype=np.float64)
+    arrays["y"] = np.asarray(spec.y, dtype=np.float64)
+    arrays.update(spec.occ.arrays())
+    arrays["seed"] = np.asarray(-1 if spec.seed is None else spec.seed, dtype=np.int64)
+    arrays["procedure"] = np.asarray(spec.procedure)
+    arrays["contacts"] = np.asarray(spec.contacts, dtype=np.int32).reshape(-1, 5)
+    if spec.trial is not None:
+        arrays.update(spec.trial.arrays(prefix="trial_"))
+    return arrays
+
+
+def _save(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
+    with atomic_path(path, suffix=".npz") as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+
+
+def save_topology(path: str | os.PathLike, topo: Topology) -> None:
+    """Write ``topology.npz`` atomically."""
+    _save(path, topology_arrays(topo))
+
+
+def save_specimen(path: str | os.PathLike, spec: Specimen) -> None:
+    """Write ``specimen.npz`` atomically."""
+    _save(path, specimen_arrays(spec))
+
+
+def load_arrays(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """All arrays of an npz file, loaded eagerly; a clear error for a bad file."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except (OSError, ValueError) as exc:
+        raise FormatError(f"{path}: not a readable .npz file ({exc})") from None
+
+
+def load_specimen(path: str | os.PathLike) -> Specimen:
+    """Rebuild a :class:`Specimen` from ``specimen.npz`` (re-compiles its embedded architecture)."""
+    from ..api import load  # local import: api imports the generator
+    from ..compiler import compile_topology
+
+    a = load_arrays(path)
+    missing = [k for k in SPECIMEN_KEYS if k not in a]
+    if missing:
+        raise FormatError(f"{path}: not a specimen file (missing {', '.join(missing)})")
+    if not str(a.get("architecture_source", "")):
+        raise FormatError(f"{path}: the specimen has no embedded architecture source")
+    arch = load(str(a["architecture_source"]), filename=f"{path}[architecture]")
+    topo = compile_topology(arch, size=tuple(float(v) for v in a["size"]))
+    occ = Occupancy(a["occ_tow"], a["occ_i"], a["occ_j"], a["occ_zlo"], a["occ_zhi"])
+    trial = None
+    if "trial_occ_tow" in a:
+        trial = Occupancy(a["trial_occ_tow"], a["trial_occ_i"], a["trial_occ_j"], a["trial_occ_zlo"],
+                          a["trial_occ_zhi"])
+    seed = int(a["seed"])
+    return Specimen(topology=topo, x=a["x"], y=a["y"], occ=occ, trial=trial,
+                    contacts=a.get("contacts", np.zeros((0, 5), np.int32)),
+                    seed=None if seed < 0 else seed, procedure=str(a.get("procedure", "markov")))

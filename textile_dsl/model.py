@@ -1,0 +1,203 @@
+"""The validated semantic model of a textile architecture (what a ``.tex`` file means).
+
+The parser (:mod:`textile_dsl.parser`) turns source text into these pydantic
+objects; the compiler (:mod:`textile_dsl.compiler`) and the generator consume
+them.  All lengths are in mm, angles in degrees and areas in mm^2 here,
+whatever units the file used: conversion happens in the parser.
+
+Names follow Rinaldi et al. (2012): a *genus* is a set of tows equivalent under
+the textile's periodicity; each tow carries five section variables
+``xi`` (in-plane transverse centroid deviation, the paper's xi), ``z``
+(through-thickness centroid), ``area`` (A), ``aspect`` (ar = width/height) and
+``angle`` (theta, rotation of the section about the tow axis).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from .errors import SourceSpan
+
+__all__ = [
+    "VARIABLES",
+    "Profile",
+    "Stochastic",
+    "Genus",
+    "CrossingRule",
+    "Correlation",
+    "Architecture",
+]
+
+#: The five section variables of Eq. (3)/(4), in the paper's order.
+VARIABLES: tuple[str, ...] = ("xi", "z", "area", "aspect", "angle")
+
+Variable = Literal["xi", "z", "area", "aspect", "angle"]
+
+
+class _Node(BaseModel):
+    model_config = ConfigDict(arbitrary_types_allowed=True, frozen=False, extra="forbid")
+    #: where the construct was written (None for objects built in Python)
+    span: SourceSpan | None = Field(default=None, exclude=True, repr=False)
+
+
+class Profile(_Node):
+    """A periodic systematic curve <v>_i of Eq. (3) over one reference period.
+
+    ``points`` are (s, value) pairs, s in [0, period), strictly increasing; the
+    curve is the periodic piecewise-linear interpolant through them.  A single
+    point is a constant.
+    """
+
+    variable: Variable
+    period: float
+    points: list[tuple[float, float]]
+
+    @classmethod
+    def constant(cls, variable: str, value: float, period: float = 1.0) -> "Profile":
+        return cls(variable=variable, period=period, points=[(0.0, float(value))])
+
+    @property
+    def is_constant(self) -> bool:
+        return len(self.points) == 1 or len({v for _, v in self.points}) == 1
+
+    def __call__(self, s: np.ndarray | float) -> np.ndarray:
+        """Evaluate at along-tow coordinates ``s`` (mm, any real values; periodic)."""
+        s = np.asarray(s, dtype=float)
+        pts = np.asarray(self.points, dtype=float)
+        if len(pts) == 1:
+            return np.full(s.shape, pts[0, 1])
+        xp = np.concatenate([pts[:, 0], [pts[0, 0] + self.period]])
+        fp = np.concatenate([pts[:, 1], [pts[0, 1]]])
+        return np.interp(np.mod(s - pts[0, 0], self.period) + pts[0, 0], xp, fp)
+
+    def mean(self) -> float:
+        """Period average of the interpolant (trapezoid rule, exact for linear pieces)."""
+        pts = np.asarray(self.points, dtype=float)
+        if len(pts) == 1:
+            return float(pts[0, 1])
+        xp = np.concatenate([pts[:, 0], [pts[0, 0] + self.period]])
+        fp = np.concatenate([pts[:, 1], [pts[0, 1]]])
+        return float(np.trapezoid(fp, xp) / self.period)
+
+
+class Stochastic(_Node):
+    """RMSD ``sigma`` and correlation length ``zeta`` (mm) of one variable's deviations (Table 3)."""
+
+    variable: Variable
+    sigma: float = 0.0
+    zeta: float = 1.0
+
+
+class Genus(_Node):
+    """A tow genus: tows equivalent to one another in the repeating structure.
+
+    Geometry of tow k of the genus (k an integer lattice index):
+
+    * nominal direction ``d`` at ``direction`` degrees from +x;
+    * nominal transverse position along the genus' rho-axis
+      ``rho_k = offset + k * spacing`` (mm);
+    * along-tow phase ``phase + k * shift`` (mm): the tow's profiles are
+      evaluated at ``s - (phase + k*shift)`` where ``s`` is the along-tow coordinate.
+    """
+
+    name: str
+    direction: float  # degrees from +x, normalised to (-90, 90]
+    tows: int  # tows per unit cell, across the direction
+    spacing: float  # mm, transverse distance between successive tows
+    offset: float = 0.0  # mm, transverse position of tow k = 0
+    period: float  # mm, period of the systematic variation along the tow
+    phase: float = 0.0  # mm, along-tow phase of tow k = 0
+    shift: float = 0.0  # mm, phase shift between successive tows
+    profiles: dict[str, Profile]  # one per VARIABLE (parser fills defaults)
+    stochastic: dict[str, Stochastic] = Field(default_factory=dict)  # missing -> deterministic
+
+    def profile(self, variable: str) -> Profile:
+        return self.profiles[variable]
+
+    def sigma(self, variable: str) -> float:
+        st = self.stochastic.get(variable)
+        return 0.0 if st is None else st.sigma
+
+    def zeta(self, variable: str) -> float:
+        st = self.stochastic.get(variable)
+        return 1.0 if st is None else st.zeta
+
+
+class CrossingRule(_Node):
+    """z-ordering between the tows of genus ``a`` and genus ``b`` (Eq. 1).
+
+    ``table[i % R][j % C]`` is +1 when tow i of ``a`` is over tow j of ``b``
+    and -1 when under (i, j are the tows' lattice indices).  A blanket rule
+    (``a over b``) is a 1x1 table.  ``pattern`` records the named pattern the
+    table came from, if any (e.g. ``"twill 2/2"``), for messages and export.
+    """
+
+    a: str
+    b: str
+    table: list[list[int]]
+    pattern: str | None = None
+
+    def relation(self, i: np.ndarray | int, j: np.ndarray | int) -> np.ndarray:
+        t = np.asarray(self.table, dtype=np.int8)
+        return t[np.mod(i, t.shape[0]), np.mod(j, t.shape[1])]
+
+
+class Correlation(_Node):
+    """Cross-correlation of ``variable`` deviations between crossing tows of genera a and b.
+
+    Used by the "cross-correlated" procedure: at each crossover the deviations of
+    the tow of ``b`` are correlated with coefficient ``coefficient`` with those of
+    the tow of ``a`` (``a`` leads, as in Blacklock et al. 2012's causal hierarchy).
+    """
+
+    a: str
+    b: str
+    variable: Variable = "z"
+    coefficient: float
+
+
+class Architecture(_Node):
+    """A whole textile: unit cell, genera, crossing rules and correlations."""
+
+    name: str
+    cell: tuple[float, float]  # (lambda_x, lambda_y), mm
+    thickness: float  # nominal thickness, mm
+    genera: list[Genus]
+    crossings: list[CrossingRule] = Field(default_factory=list)
+    correlations: list[Correlation] = Field(default_factory=list)
+    source_file: str | None = Field(default=None, exclude=True)
+    source_text: str | None = Field(default=None, exclude=True, repr=False)
+
+    def genus(self, name: str) -> Genus:
+        for g in self.genera:
+            if g.name == name:
+                return g
+        raise KeyError(name)
+
+    @property
+    def genus_names(self) -> list[str]:
+        return [g.name for g in self.genera]
+
+    def crossing_rule(self, a: str, b: str) -> tuple[CrossingRule, bool] | None:
+        """The rule between genera a and b and whether it is stated as (b, a)."""
+        for r in self.crossings:
+            if r.a == a and r.b == b:
+                return r, False
+            if r.a == b and r.b == a:
+                return r, True
+        return None
+
+
+def _compile(self: Architecture, cells: tuple[float, float] | str | None = (1, 1),
+             size: tuple[float, float] | None = None):
+    """Compile to a :class:`~textile_dsl.topology.Topology` for a specimen of
+    ``cells`` unit cells (NX, NY) or of physical ``size`` (Lx, Ly) in mm."""
+    from .compiler import compile_topology
+
+    return compile_topology(self, cells=cells, size=size)
+
+
+Architecture.compile = _compile  # type: ignore[attr-defined]
