@@ -99,9 +99,17 @@ class Genus(_Node):
     * nominal direction ``d`` at ``direction`` degrees from +x;
     * nominal transverse position along the genus' rho-axis
       ``rho_k = offset + k * spacing`` (mm);
-    * along-tow phase ``phase + k * shift`` (mm): the tow's profiles are
-      evaluated at ``s - (phase + k*shift)`` where ``s`` is the along-tow coordinate.
+    * along-tow phase ``phase + k * shift`` (mm), or ``phases[k mod tows]`` when
+      explicit phases are given: the tow's profiles are evaluated at
+      ``s - phase_k`` where ``s`` is the along-tow coordinate.
     """
+
+    def tow_phase(self, k: np.ndarray | int) -> np.ndarray:
+        """Along-tow phase (mm) of the tows with lattice indices ``k``."""
+        k = np.asarray(k)
+        if self.phases is not None:
+            return np.asarray(self.phases, dtype=float)[np.mod(k, len(self.phases))]
+        return self.phase + k * self.shift
 
     name: str
     direction: float  # degrees from +x, normalised to (-90, 90]
@@ -111,6 +119,9 @@ class Genus(_Node):
     period: float  # mm, period of the systematic variation along the tow
     phase: float = 0.0  # mm, along-tow phase of tow k = 0
     shift: float = 0.0  # mm, phase shift between successive tows
+    #: optional explicit along-tow phases (mm) of the tows of one cell, tow k gets
+    #: ``phases[k mod tows]`` (replaces phase + k*shift; for irregular patterns such as 4-end satins)
+    phases: list[float] | None = None
     profiles: dict[str, Profile]  # one per VARIABLE (parser fills defaults)
     stochastic: dict[str, Stochastic] = Field(default_factory=dict)  # missing -> deterministic
 
