@@ -1,0 +1,254 @@
+"""Section statistics of a virtual specimen, measured from its grid data (Section 3.1, 3.3).
+
+A tow's *sections* are the grid lines across it (Eq. 5): for a tow marched along
+x (``tow_axis`` 0) the section on grid row ``i`` is the set of its occupancy
+records with that ``i``; for ``tow_axis`` 1 it is a grid column ``j``.  Each
+record ``(tow, i, j, zlo, zhi)`` is read as a rectangle of the section: width
+``d_rho`` across the tow, height ``zhi - zlo``.  From the first and second
+moments of the union of these rectangles (no assumed shape) we get, per section,
+
+* ``xi``: displacement of the centroid along the tow normal ``n`` from the
+  tow's nominal position ``rho_k`` (``Topology.tow_offset``);
+* ``z``: height of the centroid;
+* ``area``: area *normal to the tow direction*;
+* ``aspect``: ``sqrt(lambda_max / lambda_min)`` of the second-moment tensor
+  (an ellipse of width ``w`` and height ``h`` gives ``w / h``);
+* ``angle``: orientation of the major principal axis, degrees, counter-clockwise
+  from the ``+n`` axis towards ``+z`` (in ``(-90, 90]``).
+
+Oblique (bias) tows: a grid line cuts the tow obliquely.  A grid step ``dy``
+along a constant-x line moves ``dy * n_y`` along the normal and ``dy * d_y`` along
+the tow; we measure the transverse coordinate as ``rho = p . n`` at each grid
+point, so the section is projected onto the plane normal to the tow and its
+widths are ``d_rho = dy * |n_y|`` (``dx * |n_x|`` for ``tow_axis`` 1).  The
+along-tow coordinate of a section is that of the tow's nominal centreline where
+it crosses the grid line, ``s = p . d`` with ``p . n = rho_k``.
+
+Notes
+-----
+One pass of ``np.bincount`` over the sparse records for the centroids and one for
+the central second moments: O(records) time and memory, independent of the
+number of tows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from .errors import FormatError
+from .model import VARIABLES
+
+__all__ = ["SectionStats", "section_statistics", "moments_from_records"]
+
+
+@dataclass
+class SectionStats:
+    """Per-section measurements of the tows of one or more specimens.
+
+    All arrays have one entry per section (tow x grid line that the tow
+    occupies), sorted by (specimen, tow, line).
+
+    Attributes
+    ----------
+    specimen : ndarray of int32
+        Index of the specimen in an ensemble (0 for a single specimen).
+    tow : ndarray of int32
+        Tow index into the topology.
+    genus : ndarray of int32
+        Genus index of the tow.
+    line : ndarray of int32
+        Grid line index along the marching axis (``i`` for axis 0, ``j`` for 1).
+    s : ndarray of float64
+        Along-tow coordinate ``p . d`` (mm) of the nominal centreline on the line.
+    s_local : ndarray of float64
+        ``s - tow_phase`` (mm), the argument of the tow's profiles.
+    xi, z, area, aspect, angle : ndarray of float64
+        Section variables (mm, mm, mm^2, -, deg); see the module docstring.
+    npts : ndarray of int32
+        Number of occupancy records in the section.
+    clipped : ndarray of bool
+        The section reaches the first or last grid point across it, i.e. the
+        specimen boundary may cut it; its centroid and area are then biased.
+    ds : ndarray of float64
+        Along-tow distance (mm) between this tow's consecutive grid lines.
+    """
+
+    specimen: np.ndarray
+    tow: np.ndarray
+    genus: np.ndarray
+    line: np.ndarray
+    s: np.ndarray
+    s_local: np.ndarray
+    xi: np.ndarray
+    z: np.ndarray
+    area: np.ndarray
+    aspect: np.ndarray
+    angle: np.ndarray
+    npts: np.ndarray
+    clipped: np.ndarray
+    ds: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(len(self.tow))
+
+    def variable(self, name: str) -> np.ndarray:
+        """The array of one of :data:`~textile_dsl.model.VARIABLES`."""
+        if name not in VARIABLES:
+            raise KeyError(name)
+        return getattr(self, name)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name != "meta"}
+
+    def select(self, mask: np.ndarray) -> "SectionStats":
+        """The sections where ``mask`` is true."""
+        return SectionStats(**{k: v[mask] for k, v in self.arrays().items()}, meta=dict(self.meta))
+
+    @staticmethod
+    def concat(parts: list["SectionStats"], renumber: bool = True) -> "SectionStats":
+        """Concatenate the statistics of several specimens.
+
+        With ``renumber`` the ``specimen`` index of part ``k`` is set to ``k``.
+        """
+        if not parts:
+            raise ValueError("no section statistics to concatenate")
+        out = {}
+        for k in parts[0].arrays():
+            if k == "specimen" and renumber:
+                out[k] = np.concatenate([np.full(len(p), n, np.int32) for n, p in enumerate(parts)])
+            else:
+                out[k] = np.concatenate([getattr(p, k) for p in parts])
+        return SectionStats(**out, meta=dict(parts[0].meta))
+
+
+def moments_from_records(key: np.ndarray, rho: np.ndarray, drho: np.ndarray, zlo: np.ndarray,
+                         zhi: np.ndarray, nkeys: int) -> dict[str, np.ndarray]:
+    """Centroid, area and principal second moments of sections made of rectangles.
+
+    Record ``r`` is the rectangle ``[rho_r - drho_r/2, rho_r + drho_r/2] x [zlo_r, zhi_r]``
+    of section ``key[r]``.  Moments are exact for that union of rectangles.
+
+    Parameters
+    ----------
+    key : ndarray of int, (R,)
+        Section index of each record, in ``[0, nkeys)``.
+    rho, drho, zlo, zhi : ndarray of float, (R,)
+    nkeys : int
+
+    Returns
+    -------
+    dict
+        ``area, rho, z, aspect, angle, npts`` arrays of length ``nkeys``
+        (NaN where a section has zero area).
+
+    Notes
+    -----
+    Two ``np.bincount`` passes (centroids, then central moments): O(R).
+    """
+    h = np.maximum(zhi - zlo, 0.0)
+    w = h * drho
+    area = np.bincount(key, weights=w, minlength=nkeys)
+    npts = np.bincount(key, minlength=nkeys).astype(np.int32)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rc = np.bincount(key, weights=w * rho, minlength=nkeys) / area
+        zc = np.bincount(key, weights=drho * 0.5 * (zhi * zhi - zlo * zlo), minlength=nkeys) / area
+        dr = rho - rc[key]
+        a_lo = zlo - zc[key]
+        a_hi = zhi - zc[key]
+        crr = np.bincount(key, weights=w * (dr * dr + drho * drho / 12.0), minlength=nkeys) / area
+        czz = np.bincount(key, weights=drho * (a_hi ** 3 - a_lo ** 3) / 3.0, minlength=nkeys) / area
+        crz = np.bincount(key, weights=drho * dr * 0.5 * (a_hi * a_hi - a_lo * a_lo), minlength=nkeys) / area
+        half_tr = 0.5 * (crr + czz)
+        rad = np.sqrt((0.5 * (crr - czz)) ** 2 + crz * crz)
+        lmax = half_tr + rad
+        lmin = half_tr - rad
+        aspect = np.sqrt(lmax / np.maximum(lmin, 1e-300))
+        angle = np.degrees(0.5 * np.arctan2(2.0 * crz, crr - czz))
+    angle = np.where(angle <= -90.0, angle + 180.0, angle)
+    bad = ~(area > 0)
+    for arr in (rc, zc, aspect, angle):
+        arr[bad] = np.nan
+    return {"area": area, "rho": rc, "z": zc, "aspect": aspect, "angle": angle, "npts": npts}
+
+
+def section_statistics(specimen, which: str = "occ", specimen_index: int = 0) -> SectionStats:
+    """Measure every section of every tow of a specimen.
+
+    Parameters
+    ----------
+    specimen : Specimen
+        A generated (or loaded) specimen.
+    which : {"occ", "trial"}
+        The corrected tows (default) or the uncorrected trial tows.
+    specimen_index : int
+        Stored in the ``specimen`` field (ensembles).
+
+    Returns
+    -------
+    SectionStats
+        One entry per (tow, grid line) the tow occupies.
+
+    Notes
+    -----
+    O(records): the section of each record is ``tow * L + line`` with
+    ``L = max(N_x, N_y)``; only occupied sections are kept.
+    """
+    occ = specimen.occ if which == "occ" else specimen.trial
+    if occ is None:
+        raise FormatError(f"the specimen has no {which!r} occupancy (generate it with keep_trial=True)")
+    topo = specimen.topology
+    x = np.asarray(specimen.x, dtype=float)
+    y = np.asarray(specimen.y, dtype=float)
+    nx, ny = len(x), len(y)
+    dx, dy = specimen.spacing
+    axis_t = np.asarray(topo.tow_axis, dtype=np.int64)
+    d_t = np.asarray(topo.tow_direction, dtype=float).reshape(-1, 2)
+    n_t = np.asarray(topo.tow_normal, dtype=float).reshape(-1, 2)
+    off_t = np.asarray(topo.tow_offset, dtype=float)
+    ph_t = np.asarray(topo.tow_phase, dtype=float)
+
+    tow = np.asarray(occ.tow, dtype=np.int64)
+    i = np.asarray(occ.i, dtype=np.int64)
+    j = np.asarray(occ.j, dtype=np.int64)
+    zlo = np.asarray(occ.zlo, dtype=float)
+    zhi = np.asarray(occ.zhi, dtype=float)
+    ax = axis_t[tow]
+    line = np.where(ax == 0, i, j)
+    across = np.where(ax == 0, j, i)
+    n_across = np.where(ax == 0, ny - 1, nx - 1)
+    L = max(nx, ny)
+    key_full = tow * L + line
+    uniq, key = np.unique(key_full, return_inverse=True)
+    nk = len(uniq)
+    px, py = x[i], y[j]
+    nrec = n_t[tow]
+    rho = px * nrec[:, 0] + py * nrec[:, 1]
+    drho = np.where(ax == 0, dy * np.abs(nrec[:, 1]), dx * np.abs(nrec[:, 0]))
+    m = moments_from_records(key, rho, drho, zlo, zhi, nk)
+    edge = (across == 0) | (across == n_across)
+    clipped = np.bincount(key, weights=edge.astype(float), minlength=nk) > 0
+
+    s_tow = (uniq // L).astype(np.int64)
+    s_line = (uniq % L).astype(np.int64)
+    s_ax = axis_t[s_tow]
+    d = d_t[s_tow]
+    nn = n_t[s_tow]
+    rho_k = off_t[s_tow]
+    # nominal centreline point on the grid line: p = rho_k n + s d with p_axis = coordinate of the line
+    coord = np.where(s_ax == 0, x[np.minimum(s_line, nx - 1)], y[np.minimum(s_line, ny - 1)])
+    d_ax = np.where(s_ax == 0, d[:, 0], d[:, 1])
+    n_ax = np.where(s_ax == 0, nn[:, 0], nn[:, 1])
+    s = (coord - rho_k * n_ax) / d_ax
+    step = np.where(s_ax == 0, dx, dy) / np.abs(d_ax)
+    genus = np.asarray(topo.genus, dtype=np.int32)[s_tow]
+    return SectionStats(
+        specimen=np.full(nk, specimen_index, np.int32),
+        tow=s_tow.astype(np.int32), genus=genus, line=s_line.astype(np.int32),
+        s=s, s_local=s - ph_t[s_tow],
+        xi=m["rho"] - rho_k, z=m["z"], area=m["area"], aspect=m["aspect"], angle=m["angle"],
+        npts=m["npts"], clipped=clipped, ds=step,
+        meta={"which": which, "spacing": (dx, dy), "grid": (nx, ny)},
+    )
