@@ -1,0 +1,238 @@
+"""Typed syntax nodes of a ``.tex`` architecture file.
+
+:mod:`textile_dsl.parser` turns the lark parse tree into these nodes; every
+node keeps the :class:`~textile_dsl.errors.SourceSpan` it was written at, so
+that :mod:`textile_dsl.validate` can point every semantic error at the exact
+place in the file.  Nothing here is validated: numbers keep their written
+units, names may be unknown, tables may be ragged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .errors import SourceSpan
+
+__all__ = [
+    "Node",
+    "Name",
+    "Quantity",
+    "UnitsStmt",
+    "CellStmt",
+    "ThicknessStmt",
+    "DirectionStmt",
+    "ScalarStmt",
+    "PhasesStmt",
+    "SectionItem",
+    "SectionStmt",
+    "Point",
+    "ProfileStmt",
+    "StochasticItem",
+    "StochasticStmt",
+    "GenusNode",
+    "Entry",
+    "Row",
+    "Table",
+    "PatternSpec",
+    "CrossingNode",
+    "CorrelationNode",
+    "TextileNode",
+]
+
+
+@dataclass
+class Node:
+    """Base of all syntax nodes: ``span`` is where the construct was written."""
+
+    span: SourceSpan
+
+
+@dataclass
+class Name(Node):
+    """An identifier (genus name, variable name, pattern name)."""
+
+    text: str
+
+
+@dataclass
+class Quantity(Node):
+    """A number as written, with its optional unit (``2.0 mm``, ``10``)."""
+
+    value: float
+    text: str
+    unit: Name | None = None
+
+
+@dataclass
+class UnitsStmt(Node):
+    """``units mm deg``: default units of unitless numbers."""
+
+    units: list[Name]
+
+
+@dataclass
+class CellStmt(Node):
+    """``cell LX x LY``: the in-plane periods of the unit cell."""
+
+    x: Quantity
+    y: Quantity
+
+
+@dataclass
+class ThicknessStmt(Node):
+    """``thickness T``: nominal thickness of the textile."""
+
+    value: Quantity
+
+
+@dataclass
+class DirectionStmt(Node):
+    """``direction x | y | ANGLE``; ``axis`` is "x"/"y" or None for an angle."""
+
+    axis: str | None
+    angle: Quantity | None
+    keyword: Name
+
+
+@dataclass
+class ScalarStmt(Node):
+    """``tows|spacing|offset|period|phase|shift VALUE`` inside a genus."""
+
+    keyword: Name
+    value: Quantity
+
+
+@dataclass
+class PhasesStmt(Node):
+    """``phases [p0, p1, ...] UNIT?``: explicit along-tow phases of the tows of a cell."""
+
+    keyword: Name
+    values: list[Quantity]
+    unit: Name | None
+
+
+@dataclass
+class SectionItem(Node):
+    """``area A`` / ``aspect AR`` / ``angle THETA`` inside a ``section`` statement."""
+
+    key: Name
+    value: Quantity
+
+
+@dataclass
+class SectionStmt(Node):
+    """``section area .. aspect .. angle ..``: constant section profiles."""
+
+    keyword: Name
+    items: list[SectionItem]
+
+
+@dataclass
+class Point(Node):
+    """``s: value`` of a tabulated profile."""
+
+    s: Quantity
+    value: Quantity
+
+
+@dataclass
+class ProfileStmt(Node):
+    """``profile VAR [period P] ([s: v, ...] | v)``."""
+
+    keyword: Name
+    variable: Name
+    period: Quantity | None
+    points: list[Point] | None
+    constant: Quantity | None
+
+
+@dataclass
+class StochasticItem(Node):
+    """``sigma S`` / ``zeta Z`` inside a ``stochastic`` statement."""
+
+    key: Name
+    value: Quantity
+
+
+@dataclass
+class StochasticStmt(Node):
+    """``stochastic VAR sigma S zeta Z``."""
+
+    keyword: Name
+    variable: Name
+    items: list[StochasticItem]
+
+
+GenusStatement = DirectionStmt | ScalarStmt | PhasesStmt | SectionStmt | ProfileStmt | StochasticStmt
+
+
+@dataclass
+class GenusNode(Node):
+    """``genus NAME { ... }``."""
+
+    name: Name
+    statements: list = field(default_factory=list)
+
+
+@dataclass
+class Entry(Node):
+    """One entry of a crossing table as written (``over``, ``under``, ``1``, a typo...)."""
+
+    text: str
+    kind: str  # "OVER", "UNDER", "NUMBER" or "NAME"
+
+
+@dataclass
+class Row(Node):
+    entries: list[Entry]
+
+
+@dataclass
+class Table(Node):
+    """``[[over, under], [under, over]]``."""
+
+    rows: list[Row]
+
+
+@dataclass
+class PatternSpec(Node):
+    """``pattern NAME [n (/ n)*] [table] [move M] [left|right]``."""
+
+    name: Name
+    numbers: list[Quantity]
+    table: Table | None
+    move: Quantity | None
+    direction: Name | None
+    options: list[Name]  # every option keyword as written, for duplicate checks
+    text: str  # the pattern as written, e.g. "twill 2/1 right"
+
+
+@dataclass
+class CrossingNode(Node):
+    """``crossings A/B TABLE``, ``crossings A/B pattern ...`` or ``crossings A over|under B``."""
+
+    a: Name
+    b: Name
+    table: Table | None = None
+    pattern: PatternSpec | None = None
+    relation: Name | None = None  # over / under for a blanket rule
+
+
+@dataclass
+class CorrelationNode(Node):
+    """``correlation A/B VAR COEFFICIENT``."""
+
+    a: Name
+    b: Name
+    variable: Name
+    coefficient: Quantity
+
+
+@dataclass
+class TextileNode(Node):
+    """The whole file: ``textile NAME { ... }``."""
+
+    name: Name
+    statements: list = field(default_factory=list)
+    source: str = ""
+    file: str = "<string>"

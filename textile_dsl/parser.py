@@ -1,0 +1,541 @@
+"""Parse ``.tex`` architecture files: text -> lark tree -> typed syntax nodes -> :class:`Architecture`.
+
+The grammar is ``grammar/textile.lark`` (packaged as ``textile_dsl/_data/grammar``),
+an LALR(1) grammar whose keywords and punctuation are all named terminals.  The
+lark parser is built once (:func:`get_lark`).  Syntax errors are translated from
+lark's exceptions into :class:`~textile_dsl.errors.DSLSyntaxError` with plain
+messages that use the terminals' display text (``';'``, ``'tows'``), never token
+names; semantic checks live in :mod:`textile_dsl.validate`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+import os
+from pathlib import Path
+
+from lark import Lark, Token, Tree
+from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from . import ast
+from ._util import resource_dir
+from .errors import DSLError, DSLSyntaxError, SourceSpan
+
+__all__ = [
+    "parse_architecture",
+    "parse_syntax",
+    "read_source",
+    "get_lark",
+    "grammar_path",
+    "DISPLAY",
+    "MAX_SOURCE_BYTES",
+]
+
+#: Largest source file accepted (bytes); bigger inputs are refused before parsing.
+MAX_SOURCE_BYTES = 5_000_000
+
+#: Display text of every terminal, as messages show it.
+DISPLAY: dict[str, str] = {
+    "NAME": "a name",
+    "NUMBER": "a number",
+    "$END": "end of file",
+}
+
+#: Statement keywords, in the order they are suggested in messages.
+_TOP_STATEMENTS = ("GENUS", "CELL", "THICKNESS", "UNITS", "CROSSINGS", "CORRELATION")
+_GENUS_STATEMENTS = ("DIRECTION", "TOWS", "SPACING", "OFFSET", "PERIOD", "PHASE", "SHIFT", "PHASES",
+                     "SECTION", "PROFILE", "STOCHASTIC")
+_UNITS = ("MM", "UM", "MM2", "UM2", "DEG", "RAD")
+_PUNCT_ORDER = ("SEMICOLON", "RBRACE", "RBRACKET", "COMMA", "COLON", "SLASH", "LBRACE", "LBRACKET")
+#: Words people write for units the language does not have.
+_UNIT_LIKE = {"m", "cm", "nm", "in", "inch", "inches", "ft", "mil", "micron", "microns", "mum", "degree",
+              "degrees", "radian", "radians", "grad", "mm^2", "mmsq", "sqmm", "mm3", "um3", "km"}
+
+
+def grammar_path() -> Path:
+    """Path of the packaged ``textile.lark``."""
+    return resource_dir("grammar") / "textile.lark"
+
+
+@functools.cache
+def get_lark(strict: bool = False) -> Lark:
+    """The LALR parser for the language, built once per ``strict`` flag.
+
+    ``strict=True`` makes lark refuse shift/reduce conflicts and terminal
+    collisions (needs the ``interegular`` package); the tests build it that way.
+    """
+    text = grammar_path().read_text(encoding="utf-8")
+    parser = Lark(text, parser="lalr", lexer="basic", propagate_positions=True,
+                  maybe_placeholders=False, strict=strict)
+    for term in parser.terminals:
+        if term.name not in DISPLAY and term.pattern.type == "str":
+            DISPLAY[term.name] = f"'{term.pattern.value}'"
+    return parser
+
+
+# ---------------------------------------------------------------------------- input
+
+
+def read_source(path_or_text, filename: str | None = None) -> tuple[str, str]:
+    """Return ``(text, filename)`` for a path, a bare bundled name or source text.
+
+    Text is recognised by containing a newline or ``{``; a bare name such as
+    ``plain_weave`` resolves to the bundled ``architectures/plain_weave.tex``.
+    Undecodable, oversized or missing files raise :class:`DSLError`.
+    """
+    if isinstance(path_or_text, bytes):
+        return _decode(path_or_text, filename or "<bytes>"), filename or "<bytes>"
+    if isinstance(path_or_text, str) and ("\n" in path_or_text or "{" in path_or_text
+                                          or not path_or_text.strip()):
+        if len(path_or_text) > MAX_SOURCE_BYTES:
+            raise DSLSyntaxError(f"source text is too long ({len(path_or_text)} characters; the limit is "
+                                 f"{MAX_SOURCE_BYTES})")
+        return path_or_text.lstrip("\ufeff"), filename or "<string>"
+    if not isinstance(path_or_text, (str, os.PathLike)):
+        raise DSLError(f"expected a path or source text, not {type(path_or_text).__name__}")
+    path = Path(path_or_text)
+    if not path.is_file():
+        bundled = None
+        if path.parent == Path(".") and path.suffix in ("", ".tex"):
+            try:
+                candidate = resource_dir("architectures") / f"{path.stem}.tex"
+            except FileNotFoundError:
+                candidate = None
+            if candidate is not None and candidate.is_file():
+                bundled = candidate
+        if bundled is None:
+            try:
+                names = sorted(p.stem for p in resource_dir("architectures").glob("*.tex"))
+            except FileNotFoundError:
+                names = []
+            close = difflib.get_close_matches(path.stem, names, n=1)
+            hint = f"did you mean '{close[0]}'?" if close else (
+                f"bundled architectures: {', '.join(names)}" if names else None)
+            raise DSLError(f"no such architecture file: '{path_or_text}'", hint=hint)
+        path = bundled
+    try:
+        size = path.stat().st_size
+        if size > MAX_SOURCE_BYTES:
+            raise DSLSyntaxError(f"file is too large ({size} bytes; the limit is {MAX_SOURCE_BYTES})",
+                                 SourceSpan(str(filename or path), 1, 1))
+        data = path.read_bytes()
+    except OSError as exc:
+        raise DSLError(f"cannot read '{path}': {exc.strerror or exc}") from None
+    name = filename or str(path)
+    return _decode(data, name), name
+
+
+def _decode(data: bytes, name: str) -> str:
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        before = data[: exc.start]
+        line = before.count(b"\n") + 1
+        col = exc.start - (before.rfind(b"\n") + 1) + 1
+        raise DSLSyntaxError(f"file is not UTF-8 text (byte 0x{data[exc.start]:02x} cannot be decoded)",
+                             SourceSpan(name, line, col),
+                             hint="save the file as UTF-8; .tex architecture files are plain text") from None
+    return text.lstrip("\ufeff")
+
+
+# ---------------------------------------------------------------------------- syntax
+
+
+def parse_syntax(text: str, filename: str = "<string>") -> ast.TextileNode:
+    """Parse source text into an :class:`ast.TextileNode` (syntax only, no semantic checks).
+
+    Raises
+    ------
+    DSLSyntaxError
+        With a plain message naming the expected tokens by their display text.
+    """
+    if not text.strip() or all(line.strip().startswith("#") or not line.strip() for line in text.splitlines()):
+        raise DSLSyntaxError("the file is empty: expected 'textile NAME { ... }'", SourceSpan(filename, 1, 1),
+                             hint="a .tex file holds one textile, e.g. 'textile plain_weave { cell 4 mm x 4 mm ... }'",
+                             source=text)
+    lark = get_lark()
+    try:
+        tree = lark.parse(text)
+    except UnexpectedInput as exc:
+        raise _syntax_error(exc, text, filename) from None
+    except LarkError as exc:  # pragma: no cover - defensive: any other lark failure is still a DSL error
+        raise DSLSyntaxError(f"cannot parse: {exc}", SourceSpan(filename, 1, 1), source=text) from None
+    except RecursionError:  # pragma: no cover - the grammar has no deep nesting
+        raise DSLSyntaxError("input is nested too deeply", SourceSpan(filename, 1, 1), source=text) from None
+    return _Builder(text, filename).textile(tree.children[0])
+
+
+def _lex_prefix(text: str) -> list[Token]:
+    """Tokens of ``text`` as far as it can be lexed."""
+    out: list[Token] = []
+    try:
+        for tok in get_lark().lex(text):
+            out.append(tok)
+    except LarkError:
+        pass
+    return out
+
+
+def _describe_token(tok: Token) -> str:
+    if tok.type == "$END":
+        return "end of file"
+    if tok.type == "NAME":
+        return f"name '{tok.value}'"
+    if tok.type == "NUMBER":
+        return f"number {tok.value}"
+    return f"'{tok.value}'"
+
+
+def _describe_expected(expected) -> str:
+    """Turn a set of terminal names into a readable list, collapsing long sets."""
+    exp = set(expected)
+    parts: list[str] = []
+    for t in _PUNCT_ORDER:
+        if t in exp:
+            parts.append(DISPLAY.get(t, t))
+    if "SEMICOLON" in exp and "COMMA" in exp and "','" in parts and len(parts) > 1:
+        parts.remove("','")  # ',' is a separator like ';': do not list both
+    for group in (_GENUS_STATEMENTS, _TOP_STATEMENTS):
+        present = [t for t in group if t in exp]
+        if len(present) >= 3:
+            shown = ", ".join(DISPLAY.get(t, t) for t in present[:3])
+            parts.append(f"a statement such as {shown}, ...")
+            exp -= set(group)
+    units = [t for t in _UNITS if t in exp]
+    if len(units) >= 3:
+        parts.append("a unit (" + ", ".join(DISPLAY.get(t, t) for t in units[:4]) + ", ...)")
+        exp -= set(_UNITS)
+    rest = sorted(t for t in exp if t not in _PUNCT_ORDER)
+    names = [DISPLAY.get(t, t) for t in rest if t not in ("NAME", "NUMBER", "$END")]
+    for t in ("NAME", "NUMBER"):
+        if t in rest:
+            names.insert(0, DISPLAY[t])
+    if len(names) > 6:  # a name position with the soft keywords: just say "a name"
+        names = [n for n in names if not n.startswith("'")] or names[:3]
+    parts.extend(names)
+    if "$END" in exp:
+        parts.append("end of file")
+    if not parts:
+        return "something else"
+    if len(parts) == 1:
+        return parts[0]
+    return ", ".join(parts[:-1]) + " or " + parts[-1]
+
+
+def _span_of(tok: Token, filename: str) -> SourceSpan:
+    line = tok.line or 1
+    col = tok.column or 1
+    end_line = tok.end_line or line
+    end_col = tok.end_column or col + max(1, len(str(tok)))
+    return SourceSpan(filename, line, col, end_line, end_col)
+
+
+def _open_blocks(tokens: list[Token]) -> list[tuple[str, str, Token]]:
+    """Stack of blocks still open at the end of ``tokens``: (kind, name, brace token)."""
+    stack: list[tuple[str, str, Token]] = []
+    for idx, tok in enumerate(tokens):
+        if tok.type == "LBRACE":
+            kind, name = "block", ""
+            if idx >= 2 and tokens[idx - 2].type in ("GENUS", "TEXTILE"):
+                kind, name = tokens[idx - 2].value, tokens[idx - 1].value
+            stack.append((kind, name, tokens[idx - 2] if idx >= 2 else tok))
+        elif tok.type == "RBRACE" and stack:
+            stack.pop()
+    return stack
+
+
+def _syntax_error(exc: UnexpectedInput, text: str, filename: str) -> DSLSyntaxError:
+    if isinstance(exc, UnexpectedCharacters):
+        ch = text[exc.pos_in_stream] if 0 <= exc.pos_in_stream < len(text) else ""
+        span = SourceSpan(filename, exc.line, exc.column, exc.line, exc.column + 1)
+        shown = repr(ch) if (not ch.isprintable() or ch in "'\"") else f"'{ch}'"
+        hint = None
+        if ch in "\"'":
+            hint = "names and numbers are written without quotes"
+        elif ch == "=":
+            hint = "write 'spacing 2.0', not 'spacing = 2.0'"
+        elif ch == "(" or ch == ")":
+            hint = "lists and tables use square brackets: [0: 0.1, 2: -0.1]"
+        elif ch == "^" or ch == "²":
+            hint = "write areas as 'mm2' or 'um2'"
+        return DSLSyntaxError(f"unexpected character {shown}", span, hint=hint, source=text)
+
+    tokens = _lex_prefix(text)
+    tok = getattr(exc, "token", None)
+    expected = set(getattr(exc, "expected", None) or ())
+    ip = getattr(exc, "interactive_parser", None)
+    if ip is not None:  # exact acceptable terminals (LALR state merging makes exc.expected too broad)
+        try:
+            expected = set(ip.accepts()) or expected
+        except Exception:  # pragma: no cover - fall back to lark's own set
+            pass
+    if isinstance(exc, UnexpectedEOF) or tok is None or tok.type == "$END":
+        stack = _open_blocks(tokens)
+        last = tokens[-1] if tokens else None
+        if last is not None:
+            line, col = last.end_line or last.line, last.end_column or last.column
+        else:
+            line, col = 1, 1
+        span = SourceSpan(filename, line, col, line, col + 1)
+        if stack and ("RBRACE" in expected or not expected):
+            kind, name, opener = stack[-1]
+            what = f"{kind} '{name}'" if name else "block"
+            msg = (f"unexpected end of file: '}}' missing to close {what} opened at "
+                   f"{opener.line}:{opener.column}")
+            return DSLSyntaxError(msg, span, hint="every '{' needs a matching '}'", source=text)
+        after = f" after {last.value}" if last is not None else ""
+        return DSLSyntaxError(f"unexpected end of file: expected {_describe_expected(expected)}{after}",
+                              span, source=text)
+
+    assert isinstance(exc, UnexpectedToken)
+    span = _span_of(tok, filename)
+    prev = None
+    for t in tokens:
+        if t.start_pos is not None and tok.start_pos is not None and t.start_pos < tok.start_pos:
+            prev = t
+        else:
+            break
+    hint = None
+    # a number followed by a word that is not one of our units
+    if prev is not None and prev.type == "NUMBER" and tok.type == "NAME" and (
+            tok.value.lower() in _UNIT_LIKE or difflib.get_close_matches(tok.value, ["mm", "um", "mm2", "um2",
+                                                                                     "deg", "rad"], n=1,
+                                                                         cutoff=0.75)):
+        return DSLSyntaxError(f"unknown unit '{tok.value}'", span,
+                              hint="units are mm, um (lengths), mm2, um2 (areas), deg, rad (angles)",
+                              source=text)
+    if tok.type == "NAME" or tok.type in DISPLAY and DISPLAY[tok.type].startswith("'") and tok.value.isalpha():
+        words = [DISPLAY[t].strip("'") for t in expected if t in DISPLAY and DISPLAY[t].startswith("'")]
+        close = difflib.get_close_matches(tok.value, words, n=1, cutoff=0.7)
+        if close:
+            hint = f"did you mean '{close[0]}'?"
+    if hint is None and tok.type == "LBRACE" and prev is not None and prev.type in ("GENUS", "TEXTILE"):
+        hint = f"'{prev.value}' needs a name before '{{'"
+    if hint is None and tok.type == "NUMBER" and "X" in expected:
+        hint = "the cell is written 'cell LX x LY', e.g. 'cell 4 mm x 4 mm'"
+    where = f" after {prev.value}" if prev is not None else " at the start of the file"
+    msg = f"expected {_describe_expected(expected)}{where}, found {_describe_token(tok)}"
+    return DSLSyntaxError(msg, span, hint=hint, source=text)
+
+
+# ---------------------------------------------------------------------------- tree -> AST
+
+
+class _Builder:
+    """Turns the lark tree into :mod:`textile_dsl.ast` nodes (one method per rule)."""
+
+    def __init__(self, text: str, filename: str):
+        self.text = text
+        self.file = filename
+
+    def span(self, node) -> SourceSpan:
+        if isinstance(node, Token):
+            return _span_of(node, self.file)
+        m = node.meta
+        if getattr(m, "empty", True):
+            return SourceSpan(self.file, 1, 1)
+        return SourceSpan(self.file, m.line, m.column, m.end_line, m.end_column)
+
+    def source_of(self, node) -> str:
+        if isinstance(node, Token):
+            return str(node)
+        m = node.meta
+        return " ".join(self.text[m.start_pos:m.end_pos].split())
+
+    @staticmethod
+    def _trees(node: Tree, data: str | None = None) -> list[Tree]:
+        return [c for c in node.children if isinstance(c, Tree) and (data is None or c.data == data)]
+
+    @staticmethod
+    def _tokens(node: Tree) -> list[Token]:
+        return [c for c in node.children if isinstance(c, Token)]
+
+    def name(self, node) -> ast.Name:
+        tok = node.children[0] if isinstance(node, Tree) else node
+        return ast.Name(self.span(tok), str(tok))
+
+    def kw(self, tok: Token) -> ast.Name:
+        return ast.Name(self.span(tok), str(tok))
+
+    def number(self, tok: Token) -> ast.Quantity:
+        try:
+            value = float(tok)
+        except ValueError:  # pragma: no cover - the NUMBER regex only matches floats
+            value = float("nan")
+        return ast.Quantity(self.span(tok), value, str(tok), None)
+
+    def quantity(self, node: Tree) -> ast.Quantity:
+        num = node.children[0]
+        q = self.number(num)
+        units = self._trees(node, "unit")
+        if units:
+            q.unit = self.name(units[0])
+            q.span = self.span(node)
+        return q
+
+    # -- top level
+    def textile(self, node: Tree) -> ast.TextileNode:
+        name = self.name(self._trees(node, "name")[0])
+        stmts = []
+        for child in self._trees(node):
+            if child.data == "name":
+                continue
+            stmts.append(getattr(self, child.data)(child))
+        return ast.TextileNode(self.span(node), name, stmts, source=self.text, file=self.file)
+
+    def units_stmt(self, node: Tree) -> ast.UnitsStmt:
+        return ast.UnitsStmt(self.span(node), [self.name(u) for u in self._trees(node, "unit")])
+
+    def cell_stmt(self, node: Tree) -> ast.CellStmt:
+        qx, qy = (self.quantity(q) for q in self._trees(node, "quantity"))
+        return ast.CellStmt(self.span(node), qx, qy)
+
+    def thickness_stmt(self, node: Tree) -> ast.ThicknessStmt:
+        return ast.ThicknessStmt(self.span(node), self.quantity(self._trees(node, "quantity")[0]))
+
+    # -- genus
+    def genus(self, node: Tree) -> ast.GenusNode:
+        name = self.name(self._trees(node, "name")[0])
+        stmts = [getattr(self, c.data)(c) for c in self._trees(node) if c.data != "name"]
+        return ast.GenusNode(self.span(node), name, stmts)
+
+    def direction_stmt(self, node: Tree) -> ast.DirectionStmt:
+        toks = self._tokens(node)
+        kw = self.kw(toks[0])
+        qs = self._trees(node, "quantity")
+        if qs:
+            return ast.DirectionStmt(self.span(node), None, self.quantity(qs[0]), kw)
+        return ast.DirectionStmt(self.span(node), str(toks[1]), None, kw)
+
+    def _scalar(self, node: Tree) -> ast.ScalarStmt:
+        kw = self.kw(self._tokens(node)[0])
+        return ast.ScalarStmt(self.span(node), kw, self.quantity(self._trees(node, "quantity")[0]))
+
+    tows_stmt = spacing_stmt = offset_stmt = period_stmt = phase_stmt = shift_stmt = _scalar
+
+    def phases_stmt(self, node: Tree) -> ast.PhasesStmt:
+        kw = self.kw(self._tokens(node)[0])
+        values = [self.quantity(q) for q in self._trees(self._trees(node, "number_list")[0], "quantity")]
+        units = self._trees(node, "unit")
+        return ast.PhasesStmt(self.span(node), kw, values, self.name(units[0]) if units else None)
+
+    def section_stmt(self, node: Tree) -> ast.SectionStmt:
+        kw = self.kw(self._tokens(node)[0])
+        items = []
+        for it in self._trees(node, "section_item"):
+            items.append(ast.SectionItem(self.span(it), self.kw(it.children[0]),
+                                         self.quantity(self._trees(it, "quantity")[0])))
+        return ast.SectionStmt(self.span(node), kw, items)
+
+    def profile_stmt(self, node: Tree) -> ast.ProfileStmt:
+        kw = self.kw(self._tokens(node)[0])
+        var = self.name(self._trees(node, "name")[0])
+        period = None
+        pp = self._trees(node, "profile_period")
+        if pp:
+            period = self.quantity(self._trees(pp[0], "quantity")[0])
+        pl = self._trees(node, "point_list")
+        points = constant = None
+        if pl:
+            points = []
+            for pt in self._trees(pl[0], "point"):
+                s, v = (self.quantity(q) for q in self._trees(pt, "quantity"))
+                points.append(ast.Point(self.span(pt), s, v))
+        else:
+            constant = self.quantity(self._trees(node, "quantity")[-1])
+        return ast.ProfileStmt(self.span(node), kw, var, period, points, constant)
+
+    def stochastic_stmt(self, node: Tree) -> ast.StochasticStmt:
+        kw = self.kw(self._tokens(node)[0])
+        var = self.name(self._trees(node, "name")[0])
+        items = [ast.StochasticItem(self.span(it), self.kw(it.children[0]),
+                                    self.quantity(self._trees(it, "quantity")[0]))
+                 for it in self._trees(node, "stochastic_item")]
+        return ast.StochasticStmt(self.span(node), kw, var, items)
+
+    # -- crossings
+    def table(self, node: Tree) -> ast.Table:
+        rows = []
+        for r in self._trees(node, "row"):
+            entries = []
+            for e in self._trees(r, "entry"):
+                tok = e.children[0]
+                entries.append(ast.Entry(self.span(tok), str(tok), tok.type))
+            rows.append(ast.Row(self.span(r), entries))
+        return ast.Table(self.span(node), rows)
+
+    def crossing_table(self, node: Tree) -> ast.CrossingNode:
+        a, b = (self.name(n) for n in self._trees(node, "name"))
+        return ast.CrossingNode(self.span(node), a, b, table=self.table(self._trees(node, "table")[0]))
+
+    def crossing_pattern(self, node: Tree) -> ast.CrossingNode:
+        a, b = (self.name(n) for n in self._trees(node, "name"))
+        spec = self._trees(node, "pattern_spec")[0]
+        pname = self.name(self._trees(spec, "name")[0])
+        numbers: list[ast.Quantity] = []
+        for pn in self._trees(spec, "pattern_numbers"):
+            numbers.extend(self.number(t) for t in self._tokens(pn) if t.type == "NUMBER")
+        tables = self._trees(spec, "table")
+        move = direction = None
+        options = []
+        for opt in self._trees(spec, "pattern_option"):
+            toks = self._tokens(opt)
+            options.append(self.kw(toks[0]))
+            if toks[0].type == "MOVE":
+                move = self.number(toks[1])
+            else:
+                direction = self.kw(toks[0])
+        text = self.source_of(spec)
+        if text.startswith("pattern"):
+            text = text[len("pattern"):].strip()
+        return ast.CrossingNode(self.span(node), a, b, pattern=ast.PatternSpec(
+            self.span(spec), pname, numbers, self.table(tables[0]) if tables else None, move, direction,
+            options, text))
+
+    def crossing_blanket(self, node: Tree) -> ast.CrossingNode:
+        a, b = (self.name(n) for n in self._trees(node, "name"))
+        rel = [t for t in self._tokens(node) if t.type in ("OVER", "UNDER")][0]
+        return ast.CrossingNode(self.span(node), a, b, relation=self.kw(rel))
+
+    def correlation(self, node: Tree) -> ast.CorrelationNode:
+        a, b, var = (self.name(n) for n in self._trees(node, "name"))
+        return ast.CorrelationNode(self.span(node), a, b, var, self.quantity(self._trees(node, "quantity")[0]))
+
+
+# ---------------------------------------------------------------------------- entry point
+
+
+def parse_architecture(path_or_text, filename: str | None = None):
+    """Parse and validate an architecture into a :class:`~textile_dsl.model.Architecture`.
+
+    Parameters
+    ----------
+    path_or_text : str, os.PathLike or bytes
+        A path to a ``.tex`` file, a bare bundled name (``"plain_weave"`` ->
+        ``architectures/plain_weave.tex``), or the source text itself (any
+        string containing a newline or ``{``).
+    filename : str, optional
+        Name shown in error messages (default: the path, or ``<string>``).
+
+    Returns
+    -------
+    Architecture
+        Units converted to mm / deg / mm^2; every genus has all five profiles.
+
+    Raises
+    ------
+    DSLSyntaxError
+        The text does not follow the grammar (or is not UTF-8 / empty).
+    DSLSemanticError or MultipleDSLErrors
+        It parses but is invalid; all semantic errors of the file are reported at once.
+
+    Notes
+    -----
+    Cost is linear in the file length plus the size of the crossing tables.
+    """
+    from .validate import build_architecture
+
+    text, name = read_source(path_or_text, filename)
+    tree = parse_syntax(text, name)
+    return build_architecture(tree)
