@@ -1,0 +1,129 @@
+"""Calibration: the iteration converges on a known response, fails loudly when it cannot, and the
+calibrated .tex keeps everything but the stochastic numbers."""
+
+import types
+
+import numpy as np
+import pytest
+
+import textile_dsl.collation as collation_mod
+import textile_dsl.ensemble as ensemble_mod
+from textile_dsl.api import load
+from textile_dsl.calibration import (before_after_table, calibrate, rewrite_stochastic, targets_of,
+                                     with_inputs)
+from textile_dsl.errors import OptionError
+
+SOURCE = """\
+# header comment: stochastic z sigma 9 zeta 9 must stay
+textile demo {
+  units mm deg
+  cell 4.0 mm x 4.0 mm
+  thickness 0.30 mm
+  genus warp {
+    direction x
+    tows 2 spacing 2.0 mm offset 1.0 mm
+    period 4.0 mm phase 0 mm shift 2.0 mm
+    section area 0.12 mm2 aspect 10 angle 0 deg
+    profile z [1.0: 0.07, 3.0: -0.07]
+    stochastic xi sigma 20 um zeta 3.0       # um on purpose
+    stochastic z zeta 3.0 mm sigma 0.01
+    stochastic area sigma 0.005 mm2 zeta 3.0
+  }
+  genus weft {
+    direction y
+    tows 2 spacing 2.0 mm offset 1.0 mm
+    period 4.0 mm phase 0 mm shift 2.0 mm
+    section area 0.12 mm2 aspect 10 angle 0 deg
+    profile z [1.0: -0.07, 3.0: 0.07]
+    stochastic xi sigma 0.02 zeta 3.0; stochastic z sigma 0.01 zeta 3.0
+  }
+  crossings warp/weft pattern plain
+}
+"""
+
+
+def test_rewrite_keeps_everything_else():
+    arch = load(SOURCE, filename="demo.tex")
+    assert targets_of(arch, ("xi", "z"))[("warp", "xi")] == pytest.approx((0.02, 3.0))
+    vals = {("warp", "xi"): (0.0234567, 2.5), ("warp", "z"): (0.0123, 4.25), ("weft", "z"): (0.011, 1.75)}
+    new = rewrite_stochastic(SOURCE, vals)
+    again = load(new, filename="new.tex")
+    for (g, v), (s, z) in vals.items():
+        st = again.genus(g).stochastic[v]
+        assert st.sigma == pytest.approx(float(f"{s:.5g}")) and st.zeta == pytest.approx(z)
+    # untouched statements and comments are byte-identical
+    assert again.genus("weft").stochastic["xi"].sigma == pytest.approx(0.02)
+    assert again.genus("warp").stochastic["area"].sigma == pytest.approx(0.005)
+    assert new.splitlines()[0] == SOURCE.splitlines()[0]
+    assert "# um on purpose" in new
+    changed = [i for i, (a, b) in enumerate(zip(SOURCE.splitlines(), new.splitlines())) if a != b]
+    assert changed == [11, 12, 21]
+    with pytest.raises(OptionError):
+        rewrite_stochastic(SOURCE, {("warp", "angle"): (1.0, 1.0)})
+
+
+def _fake_pipeline(monkeypatch, response):
+    """Replace the ensemble by an analytic response outputs = response(inputs) (deterministic)."""
+    calls = []
+
+    def fake_run(topo, n, **kw):
+        calls.append(kw["seed"])
+        return types.SimpleNamespace(stats=topo, elapsed=0.0)
+
+    def fake_collate(topo, _topo, **kw):
+        genera = {}
+        for g in topo.architecture.genera:
+            sig, zet = {}, {}
+            for v, st in g.stochastic.items():
+                sig[v], zet[v] = response(g.name, v, st.sigma, st.zeta)
+            genera[g.name] = types.SimpleNamespace(sigma=sig, zeta=zet)
+        return types.SimpleNamespace(genera=genera)
+
+    monkeypatch.setattr(ensemble_mod, "run_ensemble", fake_run)
+    monkeypatch.setattr(collation_mod, "collate", fake_collate)
+    return calls
+
+
+def test_calibration_converges_on_nonlinear_response(monkeypatch):
+    # sigma 15 % low and zeta ~1.7x long and nonlinear, like the paper's Table 4
+    calls = _fake_pipeline(monkeypatch, lambda g, v, s, z: (0.85 * s, 1.2 * z ** 1.3))
+    arch = load(SOURCE, filename="demo.tex")
+    res = calibrate(arch, n=3, seed=5, max_iter=8)
+    assert res.converged, res.message
+    assert len(res.history) <= 6
+    assert set(calls) == {5}  # common random numbers: same seed every iteration
+    for k, (ts, tz) in res.targets.items():
+        os_, oz = res.outputs[k]
+        assert abs(os_ / ts - 1) <= 0.02 and abs(oz / tz - 1) <= 0.05
+        assert res.inputs[k][0] == pytest.approx(ts / 0.85, rel=0.03)
+    cal = load(res.tex, filename="cal.tex")
+    assert cal.genus("warp").stochastic["z"].sigma == pytest.approx(res.inputs[("warp", "z")][0], rel=1e-4)
+    assert cal.genus("warp").stochastic["area"].sigma == pytest.approx(0.005)  # not calibrated
+    table = before_after_table(res)
+    assert table.count("\n") == 2 + len(res.targets)
+
+
+def test_calibration_stops_with_clear_message(monkeypatch):
+    # sigma output saturates at 0.012: the weft z target 0.01 is fine but 0.02 (xi) is unreachable
+    _fake_pipeline(monkeypatch, lambda g, v, s, z: (min(s, 0.012), z))
+    arch = load(SOURCE, filename="demo.tex")
+    res = calibrate(arch, n=2, max_iter=4)
+    assert not res.converged
+    assert "not converged after 4 iterations" in res.message
+    assert "warp.xi" in res.message and "warp.z" not in res.message
+
+
+def test_undefined_output_stops(monkeypatch):
+    _fake_pipeline(monkeypatch, lambda g, v, s, z: (s, float("nan")))
+    res = calibrate(load(SOURCE, filename="demo.tex"), n=2, max_iter=4)
+    assert not res.converged and "undefined" in res.message and len(res.history) == 1
+
+
+def test_nothing_to_calibrate_and_with_inputs():
+    arch = load(SOURCE, filename="demo.tex")
+    with pytest.raises(OptionError):
+        calibrate(arch, n=2, variables=("angle",))
+    new = with_inputs(arch, {("weft", "z"): (0.5, 7.0)})
+    assert new.genus("weft").stochastic["z"].zeta == 7.0
+    assert arch.genus("weft").stochastic["z"].zeta == 3.0  # the original is not modified
+    assert np.isclose(new.genus("warp").stochastic["xi"].sigma, 0.02)

@@ -1,0 +1,306 @@
+"""Calibration of the generator's input statistics to target output statistics (Section 3.5).
+
+The corrections (discretisation, edge retreat, z-ordering, smoothing) change
+the statistics of the tows, so the file's sigma and zeta -- the *targets*,
+measured on real specimens -- are not reproduced exactly when used as input.
+:func:`calibrate` iterates the *input* sigma and zeta of every calibrated
+(genus, variable) until an ensemble's measured output hits the targets:
+
+* iteration 0 uses the targets as inputs;
+* afterwards each input is updated in log space,
+  ``log p_in <- log p_in + (log target - log p_out) / g``, where the gain ``g``
+  is the secant slope ``d log p_out / d log p_in`` of that parameter estimated
+  from the last two iterations (1 at the first step, clipped to [0.25, 4]);
+  a step never changes an input by more than a factor 2;
+* every iteration reuses the same specimen seeds (common random numbers), so
+  the sampling noise of the ensemble does not prevent convergence;
+* it stops when every |output / target - 1| is within ``tol_sigma`` /
+  ``tol_zeta``, or after ``max_iter`` iterations with a message naming the
+  parameters that did not converge (:class:`CalibrationError` from the CLI).
+
+:func:`rewrite_stochastic` writes the calibrated values back into the source
+text: only the numbers of the ``stochastic`` statements change, everything else
+(comments, layout, other statements) is kept byte for byte.
+
+Notes
+-----
+Cost: ``iterations x`` one ensemble (:func:`~textile_dsl.ensemble.run_ensemble`).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import OptionError, TextileError
+from .model import VARIABLES, Stochastic
+
+__all__ = ["CalibrationError", "CalibrationResult", "calibrate", "targets_of", "with_inputs",
+           "rewrite_stochastic", "before_after_table"]
+
+
+class CalibrationError(TextileError):
+    """The calibration did not reach its targets within the allowed iterations."""
+
+    exit_code = 1
+
+
+def targets_of(arch, variables=None) -> dict:
+    """Target ``(sigma, zeta)`` per ``(genus, variable)`` with sigma > 0 in the architecture."""
+    out = {}
+    for g in arch.genera:
+        for v in VARIABLES:
+            if variables is not None and v not in variables:
+                continue
+            st = g.stochastic.get(v)
+            if st is not None and st.sigma > 0:
+                out[(g.name, v)] = (float(st.sigma), float(st.zeta))
+    return out
+
+
+def with_inputs(arch, inputs: dict):
+    """A deep copy of ``arch`` whose stochastic parameters are replaced by ``inputs``."""
+    new = arch.model_copy(deep=True)
+    new.source_text = arch.source_text
+    new.source_file = arch.source_file
+    for (gname, v), (sig, zet) in inputs.items():
+        g = new.genus(gname)
+        old = g.stochastic.get(v)
+        g.stochastic[v] = Stochastic(variable=v, sigma=float(sig), zeta=float(zet),
+                                     span=None if old is None else old.span)
+    return new
+
+
+@dataclass
+class CalibrationResult:
+    """Outcome of :func:`calibrate`.
+
+    Attributes
+    ----------
+    architecture : Architecture
+        With the calibrated (best) inputs.
+    targets : dict
+        ``(genus, variable) -> (sigma, zeta)`` targets.
+    inputs : dict
+        The calibrated inputs.
+    outputs : dict
+        Output statistics of the calibrated inputs.
+    history : list[dict]
+        Per iteration: ``inputs``, ``outputs``, ``max_error``.
+    converged : bool
+    message : str
+    tex : str or None
+        The calibrated source text (when the architecture came from a file).
+    """
+
+    architecture: object
+    targets: dict
+    inputs: dict
+    outputs: dict
+    history: list = field(default_factory=list)
+    converged: bool = False
+    message: str = ""
+    tex: str | None = None
+
+
+def _errors(outputs, targets):
+    return {k: (outputs[k][0] / t[0] - 1.0, outputs[k][1] / t[1] - 1.0) for k, t in targets.items()}
+
+
+def calibrate(arch, n: int = 200, seed: int = 0, cells=(1, 1), size=None, grid=None, spacing=None,
+              procedure: str = "markov", variables=("xi", "z"), tol_sigma: float = 0.02,
+              tol_zeta: float = 0.05, max_iter: int = 6, workers=None, scheduler=None,
+              callback=None, collate_kw: dict | None = None) -> CalibrationResult:
+    """Iterate input sigma and zeta until the ensemble's output statistics hit the targets.
+
+    Parameters
+    ----------
+    arch : Architecture
+        The targets are its stochastic parameters.
+    n, seed, cells, size, grid, spacing, procedure, workers, scheduler
+        Passed to :func:`~textile_dsl.ensemble.run_ensemble` (same seeds every iteration).
+    variables : sequence of str or None
+        Variables to calibrate (default the tow locus, ``xi`` and ``z``); None: all with sigma > 0.
+    tol_sigma, tol_zeta : float
+        Relative tolerances on the outputs.
+    max_iter : int
+        Ensembles to run at most (iteration 0 included).
+    callback : callable(iteration, done, total), optional
+        Progress of each ensemble.
+    collate_kw : dict, optional
+        Passed to :func:`~textile_dsl.collation.collate`.
+
+    Returns
+    -------
+    CalibrationResult
+        ``converged`` False (and ``message`` explaining why) when the targets
+        were not reached; the best iterate is returned in any case.
+    """
+    from .collation import collate
+    from .ensemble import run_ensemble
+
+    if max_iter < 1:
+        raise OptionError("--max-iter must be at least 1")
+    targets = targets_of(arch, variables)
+    if not targets:
+        raise OptionError("nothing to calibrate: no stochastic variable with sigma > 0"
+                          + (f" among {', '.join(variables)}" if variables else ""))
+    collate_kw = dict(collate_kw or {})
+    collate_kw.setdefault("variables", tuple(sorted({v for _, v in targets}, key=VARIABLES.index)))
+    inputs = dict(targets)
+    history = []
+    best = None
+    prev = None
+    message = ""
+    for it in range(max_iter):
+        a = with_inputs(arch, inputs)
+        topo = a.compile(cells=None, size=size) if size is not None else a.compile(cells=cells)
+        cb = (lambda d, t, it=it: callback(it, d, t)) if callback else None
+        res = run_ensemble(topo, n, seed=seed, grid=grid, spacing=spacing, procedure=procedure,
+                           workers=workers, scheduler=scheduler, keep_trial=False, callback=cb)
+        col = collate(res.stats, topo, **collate_kw)
+        outputs = {}
+        for (g, v) in targets:
+            gc = col.genera.get(g)
+            outputs[(g, v)] = (float("nan"), float("nan")) if gc is None else (gc.sigma[v], gc.zeta[v])
+        errs = _errors(outputs, targets)
+        bad_nan = [k for k, e in errs.items() if not (np.isfinite(e[0]) and np.isfinite(e[1]))]
+        maxerr = max((max(abs(e[0]) / tol_sigma, abs(e[1]) / tol_zeta) for e in errs.values()
+                      if np.isfinite(e[0]) and np.isfinite(e[1])), default=float("inf"))
+        history.append({"iteration": it, "inputs": dict(inputs), "outputs": outputs, "errors": errs,
+                        "max_error": maxerr, "elapsed": res.elapsed})
+        if best is None or maxerr < best["max_error"]:
+            best = history[-1]
+        if bad_nan:
+            names = ", ".join(f"{g}.{v}" for g, v in bad_nan)
+            message = (f"cannot calibrate {names}: the output sigma or zeta is undefined "
+                       "(no sections measured, or tows too short to resolve zeta)")
+            break
+        if maxerr <= 1.0:
+            message = f"converged in {it + 1} iteration(s)"
+            break
+        # secant update in log space, per parameter
+        new = {}
+        for k, (si, zi) in inputs.items():
+            so, zo = outputs[k]
+            st, zt = targets[k]
+            gains = [1.0, 1.0]
+            if prev is not None:
+                (psi, pzi), (pso, pzo) = prev["inputs"][k], prev["outputs"][k]
+                for c, (xin, xout, pin, pout) in enumerate(((si, so, psi, pso), (zi, zo, pzi, pzo))):
+                    dx = np.log(xin) - np.log(pin)
+                    if abs(dx) > 1e-6 and pout > 0 and xout > 0:
+                        gains[c] = float(np.clip((np.log(xout) - np.log(pout)) / dx, 0.25, 4.0))
+            step_s = np.clip((np.log(st) - np.log(so)) / gains[0], -np.log(2), np.log(2))
+            step_z = np.clip((np.log(zt) - np.log(zo)) / gains[1], -np.log(2), np.log(2))
+            new[k] = (float(si * np.exp(step_s)), float(zi * np.exp(step_z)))
+        prev = history[-1]
+        inputs = new
+    else:
+        errs = best["errors"]
+        off = [f"{g}.{v} (sigma {errs[(g, v)][0]:+.1%}, zeta {errs[(g, v)][1]:+.1%})"
+               for (g, v) in targets
+               if abs(errs[(g, v)][0]) > tol_sigma or abs(errs[(g, v)][1]) > tol_zeta]
+        message = (f"not converged after {max_iter} iterations (tolerances sigma {tol_sigma:.0%}, "
+                   f"zeta {tol_zeta:.0%}); still off: {', '.join(off)}. The best iterate "
+                   f"(iteration {best['iteration']}) is kept; try more iterations (--max-iter) or a "
+                   "larger ensemble (-n) to reduce the sampling noise")
+    converged = message.startswith("converged")
+    cal = with_inputs(arch, best["inputs"])
+    tex = rewrite_stochastic(arch.source_text, best["inputs"]) if arch.source_text else None
+    return CalibrationResult(architecture=cal, targets=targets, inputs=best["inputs"],
+                             outputs=best["outputs"], history=history, converged=converged,
+                             message=message, tex=tex)
+
+
+_NUM = r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+_UNIT = r"(?:mm2|um2|mm|um|deg|rad)\b"
+_STOCH = re.compile(r"\bstochastic\s+(?P<var>[A-Za-z_]\w*)(?P<items>(?:\s+(?:sigma|zeta)\s+" + _NUM
+                    + r"(?:\s*" + _UNIT + r")?)+)")
+_ITEM = re.compile(r"(?P<kw>sigma|zeta)(?P<sp>\s+)(?P<num>" + _NUM + r")(?P<unit>\s*" + _UNIT + r")?")
+_GENUS = re.compile(r"\bgenus\s+(?P<name>[A-Za-z_]\w*)\s*\{")
+_SIGMA_UNIT = {"xi": " mm", "z": " mm", "area": " mm2", "aspect": "", "angle": " deg"}
+
+
+def _comment_mask(text: str) -> np.ndarray:
+    mask = np.zeros(len(text) + 1, bool)
+    for m in re.finditer(r"#[^\n]*", text):
+        mask[m.start():m.end()] = True
+    return mask
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.5g}"
+
+
+def rewrite_stochastic(text: str, values: dict) -> str:
+    """Replace the sigma/zeta numbers of ``stochastic`` statements, keeping everything else.
+
+    Parameters
+    ----------
+    text : str
+        ``.tex`` source.
+    values : dict
+        ``(genus, variable) -> (sigma, zeta)`` in model units (mm, mm^2, deg).
+
+    Returns
+    -------
+    str
+        The new source.  Every rewritten number carries an explicit unit
+        (``mm``, ``mm2``, ``deg``; none for the aspect ratio), so the file's
+        ``units`` statement cannot change its meaning.
+
+    Raises
+    ------
+    OptionError
+        If a requested ``(genus, variable)`` has no ``stochastic`` statement.
+    """
+    comments = _comment_mask(text)
+    heads = [(m.start(), m.group("name")) for m in _GENUS.finditer(text) if not comments[m.start()]]
+    edits = []
+    found = set()
+    for m in _STOCH.finditer(text):
+        if comments[m.start()]:
+            continue
+        before = [name for pos, name in heads if pos < m.start()]
+        if not before:
+            continue
+        key = (before[-1], m.group("var"))
+        if key not in values:
+            continue
+        found.add(key)
+        sig, zet = values[key]
+        base = m.start("items")
+        for it in _ITEM.finditer(m.group("items")):
+            if it.group("kw") == "sigma":
+                rep = _fmt(sig) + _SIGMA_UNIT.get(key[1], "")
+            else:
+                rep = _fmt(zet) + " mm"
+            end = it.end("unit") if it.group("unit") else it.end("num")
+            edits.append((base + it.start("num"), base + end, rep))
+    missing = [k for k in values if k not in found]
+    if missing:
+        raise OptionError("no stochastic statement to rewrite for "
+                          + ", ".join(f"{g}.{v}" for g, v in missing))
+    out = text
+    for a, b, rep in sorted(edits, reverse=True):
+        out = out[:a] + rep + out[b:]
+    return out
+
+
+def before_after_table(result: CalibrationResult) -> str:
+    """Markdown table: target, uncalibrated output, calibrated input and output per (genus, variable)."""
+    h0 = result.history[0]
+    rows = ["| genus | variable | target sigma | out sigma (before) | input sigma (calibrated) | "
+            "out sigma (after) | target zeta | out zeta (before) | input zeta (calibrated) | out zeta (after) |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    for k, (ts, tz) in result.targets.items():
+        bs, bz = h0["outputs"][k]
+        is_, iz = result.inputs[k]
+        as_, az = result.outputs[k]
+        rows.append(f"| {k[0]} | {k[1]} | {ts:.4g} | {bs:.4g} ({bs / ts - 1:+.1%}) | {is_:.4g} | "
+                    f"{as_:.4g} ({as_ / ts - 1:+.1%}) | {tz:.3g} | {bz:.3g} ({bz / tz - 1:+.1%}) | {iz:.3g} | "
+                    f"{az:.3g} ({az / tz - 1:+.1%}) |")
+    return "\n".join(rows) + "\n"

@@ -1,0 +1,243 @@
+"""Ensembles of virtual specimens, generated in parallel, measured as µCT data are (Section 4.3).
+
+:func:`run_ensemble` generates ``n`` specimens of one topology and measures
+every section of every tow (:func:`~textile_dsl.statistics.section_statistics`),
+for the corrected tows and, with ``keep_trial``, for the trial tows.  Only the
+compact section statistics travel back from the workers (and, with
+``save_dir``, each specimen is written there as ``specimen_NNN.npz``).
+
+Executors: local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`)
+by default, the calling process for ``workers=1``, or a Dask distributed cluster
+when ``scheduler`` is an address (``tcp://host:port``) or a
+``distributed.Client``; Dask is driven through its ``concurrent.futures``
+interface (``Client.get_executor``), so the code path is the same.
+
+Reproducibility: specimen ``k`` is generated with
+``numpy.random.default_rng(SeedSequence(seed).spawn(n)[k])`` -- equivalently
+``SeedSequence(seed, spawn_key=(k,))`` -- whatever the executor, the number of
+workers or the chunking, and results are assembled in specimen order, so an
+ensemble's statistics are bit-identical for 1, 2 or N workers and either executor.
+
+Notes
+-----
+Embarrassingly parallel: time ~ n * (generation + O(records) statistics) / workers,
+plus a fixed pool start-up (~0.3 s per worker process).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .errors import GeneratorError, OptionError, TextileError
+from .statistics import SectionStats, section_statistics
+
+__all__ = ["EnsembleResult", "run_ensemble", "specimen_seeds", "specimen_rng", "PROCEDURES"]
+
+#: the generator's procedures (Section 4.3)
+PROCEDURES = ("markov", "smoothed", "cross-correlated")
+
+
+def specimen_seeds(seed: int, n: int) -> list[np.random.SeedSequence]:
+    """The ``n`` child seed sequences of an ensemble (``SeedSequence(seed).spawn(n)``)."""
+    return np.random.SeedSequence(seed).spawn(n)
+
+
+def specimen_rng(seed: int, k: int) -> np.random.Generator:
+    """The generator of specimen ``k`` of an ensemble seeded with ``seed``."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
+
+
+@dataclass
+class EnsembleResult:
+    """Section statistics of an ensemble.
+
+    Attributes
+    ----------
+    topology : Topology
+    n : int
+    seed : int
+    procedure : str
+    grid : tuple[int, int]
+        (N_x, N_y) of the specimens.
+    stats : SectionStats
+        Corrected tows, all specimens (``specimen`` field = index k).
+    trial_stats : SectionStats or None
+        Trial (uncorrected) tows, with ``keep_trial``.
+    info : list[dict]
+        Per specimen: index, occupied points, generator counters.
+    elapsed : float
+        Wall time (s) of the generation and measurement.
+    workers : int
+    executor : str
+    """
+
+    topology: object
+    n: int
+    seed: int
+    procedure: str
+    grid: tuple
+    stats: SectionStats
+    trial_stats: SectionStats | None = None
+    info: list = field(default_factory=list)
+    elapsed: float = 0.0
+    workers: int = 1
+    executor: str = "serial"
+
+    def collate(self, trial: bool = False, **kwargs):
+        """Reference-period collation (:func:`textile_dsl.collation.collate`) of the ensemble."""
+        from .collation import collate
+
+        st = self.trial_stats if trial else self.stats
+        if st is None:
+            raise OptionError("the ensemble was run without keep_trial: no trial statistics")
+        return collate(st, self.topology, **kwargs)
+
+
+def _one(topology, grid, spacing, procedure, k, ss, keep_trial, save_path):
+    from .generator import generate
+
+    try:
+        spec = generate(topology, grid=grid, spacing=spacing, rng=np.random.default_rng(ss),
+                        procedure=procedure, keep_trial=keep_trial)
+    except TextileError as exc:
+        raise GeneratorError(f"specimen {k}: {exc}") from None
+    st = section_statistics(spec, specimen_index=k)
+    tr = section_statistics(spec, which="trial", specimen_index=k) if keep_trial and spec.trial is not None \
+        else None
+    if save_path is not None:
+        from .formats.npz import save_specimen
+
+        save_specimen(save_path, spec)
+    info = {"index": k, "records": len(spec.occ), "grid": (len(spec.x), len(spec.y))}
+    for key, val in (spec.stats or {}).items():
+        if isinstance(val, (int, float, np.integer, np.floating)):
+            info[key] = float(val) if isinstance(val, (float, np.floating)) else int(val)
+    return k, st, tr, info
+
+
+def _chunk(topology, grid, spacing, procedure, items, keep_trial):
+    """Worker task: generate and measure the specimens ``items = [(k, seedseq, save_path), ...]``."""
+    return [_one(topology, grid, spacing, procedure, k, ss, keep_trial, p) for k, ss, p in items]
+
+
+def _executor(workers, scheduler):
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:  # pragma: no cover - optional dependency
+            raise OptionError("--scheduler needs the 'dask' extra: pip install 'textile-dsl[dask]'") from None
+        if isinstance(scheduler, Client):
+            return scheduler.get_executor(pure=False), None, "dask", \
+                max(1, len(scheduler.scheduler_info().get("workers", {})) or 1)
+        try:
+            client = Client(str(scheduler), timeout=10)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise OptionError(f"cannot connect to the Dask scheduler at {scheduler!r}: {exc}") from None
+        nworkers = max(1, len(client.scheduler_info().get("workers", {})))
+        return client.get_executor(pure=False), client, "dask", nworkers
+    if workers == 1:
+        return None, None, "serial", 1
+    return cf.ProcessPoolExecutor(max_workers=workers), None, "processes", workers
+
+
+def run_ensemble(topology, n: int, seed: int = 0, grid=None, spacing=None, procedure: str = "markov",
+                 workers: int | None = None, scheduler=None, keep_trial: bool = True,
+                 save_dir: str | os.PathLike | None = None,
+                 callback: Callable[[int, int], None] | None = None,
+                 chunk: int | None = None) -> EnsembleResult:
+    """Generate and measure ``n`` specimens of ``topology``.
+
+    Parameters
+    ----------
+    topology : Topology
+        From ``Architecture.compile(cells=...)``.
+    n : int
+        Ensemble size.
+    seed : int
+        Root seed; specimen ``k`` uses ``SeedSequence(seed).spawn(n)[k]``.
+    grid : (int, int), optional
+        Grid points (N_x, N_y); default the generator's (0.1 mm spacing).
+    spacing : float, optional
+    procedure : {"markov", "smoothed", "cross-correlated"}
+    workers : int, optional
+        Local worker processes (default ``os.cpu_count()``); 1 runs in-process.
+    scheduler : str or distributed.Client, optional
+        Dask scheduler address or client; overrides ``workers``.
+    keep_trial : bool
+        Also measure the trial (uncorrected) tows.
+    save_dir : path, optional
+        Write every specimen as ``save_dir/specimen_NNN.npz``.
+    callback : callable(done, total), optional
+        Called in the calling process as specimens complete.
+    chunk : int, optional
+        Specimens per task (default: about 4 tasks per worker).
+
+    Returns
+    -------
+    EnsembleResult
+
+    Notes
+    -----
+    The result does not depend on ``workers``, ``scheduler`` or ``chunk``.
+    """
+    if int(n) < 1:
+        raise OptionError(f"the ensemble size must be at least 1, not {n}")
+    n = int(n)
+    if procedure not in PROCEDURES:
+        raise OptionError(f"unknown procedure {procedure!r} (expected one of {', '.join(PROCEDURES)})")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if int(workers) < 1:
+        raise OptionError(f"--workers must be at least 1, not {workers}")
+    workers = int(workers)
+    seeds = specimen_seeds(seed, n)
+    width = max(3, len(str(n - 1)))
+    paths = [None] * n
+    if save_dir is not None:
+        save_dir = Path(save_dir)
+        save_dir.mkdir(parents=True, exist_ok=True)
+        paths = [str(save_dir / f"specimen_{k:0{width}d}.npz") for k in range(n)]
+    items = [(k, seeds[k], paths[k]) for k in range(n)]
+    t0 = time.perf_counter()
+    ex, client, kind, nw = _executor(workers, scheduler)
+    results = [None] * n
+    done = 0
+    try:
+        if ex is None:
+            for it in items:
+                k, st, tr, info = _one(topology, grid, spacing, procedure, it[0], it[1], keep_trial, it[2])
+                results[k] = (st, tr, info)
+                done += 1
+                if callback:
+                    callback(done, n)
+        else:
+            size = chunk or max(1, -(-n // (4 * nw)))
+            futs = [ex.submit(_chunk, topology, grid, spacing, procedure, items[a:a + size], keep_trial)
+                    for a in range(0, n, size)]
+            for fut in cf.as_completed(futs):
+                for k, st, tr, info in fut.result():
+                    results[k] = (st, tr, info)
+                    done += 1
+                if callback:
+                    callback(done, n)
+    finally:
+        if ex is not None:
+            ex.shutdown(wait=True)
+        if client is not None:
+            client.close()
+    elapsed = time.perf_counter() - t0
+    stats = SectionStats.concat([r[0] for r in results], renumber=False)
+    trial = None
+    if keep_trial and all(r[1] is not None for r in results):
+        trial = SectionStats.concat([r[1] for r in results], renumber=False)
+    g = results[0][2]["grid"]
+    return EnsembleResult(topology=topology, n=n, seed=int(seed), procedure=procedure, grid=tuple(g),
+                          stats=stats, trial_stats=trial, info=[r[2] for r in results], elapsed=elapsed,
+                          workers=nw, executor=kind)
