@@ -1,0 +1,378 @@
+"""Voxel label images of a specimen (for voxel / FFT solvers), as ``.npy`` and ``.vti``.
+
+A voxel is labelled ``tow_id + 1`` when its centre lies inside that tow's solid
+(the same solid as :mod:`textile_dsl.mesh`: between the bilinearly interpolated
+lower and upper surfaces over the tow's hexahedron cells, linearly over its
+wedge triangles), and 0 (matrix: the spatial complement of the tows, Sec.
+4.2(d)) otherwise.  The label image is one integer array, so each voxel carries
+at most one tow by construction; where two tows' interpolated solids would
+both contain a voxel centre (possible only inside a cell that both tows
+occupy, from the different interpolation of hexahedra and wedges), the tow
+whose interval centre is nearest wins and the number of such voxels is
+reported (``VoxelImage.conflicts``).
+
+Image geometry: ``nx x ny`` voxels over the meshed region ``[x_0, x_{N-1}] x
+[y_0, y_{N-1}]`` (defaults: the specimen grid counts minus one, one voxel per
+grid cell) and ``nz`` voxels (or a size ``dz``) over ``[min z<, max z>]``.
+Arrays are indexed ``[i, j, k]`` (x, y, z).
+
+Files
+-----
+``write_npy(path)`` writes the label image to ``path`` (uint8/uint16/int32 by
+tow count), the genus image (genus + 1, 0 = matrix) to ``<stem>_genus.npy``,
+optionally the fibre directions (float32, (nx, ny, nz, 3)) to
+``<stem>_fibre.npy``, and a JSON sidecar ``<stem>.json`` (origin, spacing,
+tow and genus names, label -> tow and genus).  ``write_vti`` writes one VTK XML
+ImageData file with cell data ``tow_label``, ``genus_label`` (and
+``fibre_dir``), raw appended binary.  All writes are atomic.
+
+Notes
+-----
+Cost O(C x e x nz) for C voxel columns and e tow elements per grid cell
+(about 1-3), processed in chunks of columns so memory stays bounded.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .._util import atomic_path
+from ..errors import FormatError, LimitError, OptionError
+from ..mesh import TowMesh, _interp_element, _lookup
+from .meshio_io import _check_left, mesh_of
+
+__all__ = ["VoxelImage", "voxelize", "write_npy", "write_vti", "read_vti", "MAX_VOXELS"]
+
+#: refuse images larger than this many voxels (before allocating)
+MAX_VOXELS = 2_000_000_000
+
+
+@dataclass
+class VoxelImage:
+    """A voxel label image.
+
+    Attributes
+    ----------
+    labels : ndarray (nx, ny, nz)
+        tow id + 1, 0 = matrix.
+    genus : ndarray (nx, ny, nz)
+        genus + 1, 0 = matrix.
+    origin : ndarray (3,)
+        Corner of voxel (0, 0, 0) (mm), not its centre.
+    spacing : ndarray (3,)
+        Voxel size (dx, dy, dz) in mm.
+    tow_names, genus_names : ndarray of str
+    label_genus : ndarray of int32
+        Genus of each label (index 0 = matrix -> -1).
+    fibre : ndarray (nx, ny, nz, 3) of float32, optional
+        Fibre direction per voxel (0 in the matrix).
+    conflicts : int
+        Voxels that two tows' solids claimed (resolved to the nearest interval centre).
+    """
+
+    labels: np.ndarray
+    genus: np.ndarray
+    origin: np.ndarray
+    spacing: np.ndarray
+    tow_names: np.ndarray
+    genus_names: np.ndarray
+    label_genus: np.ndarray
+    fibre: np.ndarray | None = None
+    conflicts: int = 0
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return tuple(int(s) for s in self.labels.shape)
+
+    def tow_volumes(self) -> np.ndarray:
+        """Volume labelled with each tow (mm^3), shape (N_t,)."""
+        counts = np.bincount(self.labels.ravel(), minlength=len(self.tow_names) + 1)[1:]
+        return counts * float(np.prod(self.spacing))
+
+    def volume_fraction(self) -> float:
+        """Tow volume fraction of the image box."""
+        return float(np.count_nonzero(self.labels)) / max(self.labels.size, 1)
+
+    def metadata(self) -> dict:
+        return {
+            "format": "textile-dsl voxel labels", "shape": list(self.shape),
+            "index_order": "[i, j, k] = (x, y, z)",
+            "origin_mm": [float(v) for v in self.origin], "spacing_mm": [float(v) for v in self.spacing],
+            "labels": {"0": "matrix", **{str(k + 1): str(n) for k, n in enumerate(self.tow_names)}},
+            "label_genus": [int(v) for v in self.label_genus],
+            "genus_names": [str(g) for g in self.genus_names],
+            "genus_labels": {"0": "matrix", **{str(k + 1): str(n) for k, n in enumerate(self.genus_names)}},
+            "tow_volume_fraction": self.volume_fraction(), "conflicts": int(self.conflicts), **self.meta,
+        }
+
+
+def _label_dtype(n: int):
+    return np.uint8 if n < 255 else (np.uint16 if n < 65535 else np.int32)
+
+
+def voxelize(specimen, nx: int | None = None, ny: int | None = None, nz: int | None = None,
+             dz: float | None = None, zrange: tuple[float, float] | None = None, fibre: bool = False,
+             chunk: int = 65536, **mesh_options) -> VoxelImage:
+    """Voxel label image of a specimen's tows.
+
+    Parameters
+    ----------
+    specimen : Specimen or TowMesh
+    nx, ny : int, optional
+        Voxels along x and y over the meshed region (default: one per grid cell).
+    nz : int, optional
+        Voxels through the thickness; or give ``dz`` (mm).  Default: ``dz`` = min(grid spacing in x, z extent / 20).
+    zrange : (float, float), optional
+        z extent (mm); default ``[min z<, max z>]`` of the tows.
+    fibre : bool
+        Also return the fibre direction per voxel.
+    chunk : int
+        Voxel columns processed at once.
+    **mesh_options
+        Passed to :func:`textile_dsl.mesh.build_mesh` (``min_thickness``).
+
+    Returns
+    -------
+    VoxelImage
+
+    Notes
+    -----
+    O(C e nz) time for C columns; ``MAX_VOXELS`` is checked before allocation.
+    """
+    opts = dict(mesh_options)
+    if opts.pop("smooth_edges", False):
+        raise OptionError("voxel images use the unsmoothed tow solid; smooth_edges does not apply")
+    mesh = mesh_of(specimen, opts)
+    _check_left(opts, "voxel")
+    occ, cr = mesh._occ, mesh._corner_rows
+    if occ is None:
+        raise FormatError("this mesh carries no grid data to voxelise")
+    gx, gy = mesh.grid_x, mesh.grid_y
+    nx = len(gx) - 1 if nx is None else int(nx)
+    ny = len(gy) - 1 if ny is None else int(ny)
+    if zrange is None:
+        if len(occ) == 0:
+            raise FormatError("the specimen has no tows to voxelise")
+        zrange = (float(occ.zlo.min()), float(occ.zhi.max()))
+    z0, z1 = float(zrange[0]), float(zrange[1])
+    if not z1 > z0:
+        raise OptionError(f"empty z range {zrange}")
+    if nz is None:
+        dzv = min(float(gx[1] - gx[0]), (z1 - z0) / 20.0) if dz is None else float(dz)
+        if dzv <= 0:
+            raise OptionError(f"dz must be positive, not {dz}")
+        nz = max(1, int(np.ceil((z1 - z0) / dzv - 1e-9)))
+        z1 = z0 + nz * dzv
+    nz = int(nz)
+    if nx < 1 or ny < 1 or nz < 1:
+        raise OptionError(f"voxel counts must be positive, not {nx} x {ny} x {nz}")
+    total = nx * ny * nz
+    if total > MAX_VOXELS:
+        raise LimitError(f"a {nx} x {ny} x {nz} voxel image ({total:.3g} voxels) exceeds the limit of "
+                         f"{MAX_VOXELS:.3g}; use a coarser resolution or a smaller specimen")
+    x0, x1, y0, y1 = float(gx[0]), float(gx[-1]), float(gy[0]), float(gy[-1])
+    sx, sy, sz = (x1 - x0) / nx, (y1 - y0) / ny, (z1 - z0) / nz
+    xc = x0 + (np.arange(nx) + 0.5) * sx
+    yc = y0 + (np.arange(ny) + 0.5) * sy
+    zc = z0 + (np.arange(nz) + 0.5) * sz
+    nt = len(mesh.tow_names)
+    labels = np.zeros((nx, ny, nz), _label_dtype(nt + 1))
+    lab_flat = labels.reshape(nx * ny, nz)
+    fib = np.zeros((nx * ny, nz, 3), np.float32) if fibre else None
+    conflicts = 0
+
+    # elements per grid cell
+    ncx, ncy = len(gx) - 1, len(gy) - 1
+    cell_key = mesh.elem_cell[:, 0].astype(np.int64) * ncy + mesh.elem_cell[:, 1]
+    eorder = np.argsort(cell_key, kind="stable")
+    ck_sorted = cell_key[eorder]
+    starts = np.searchsorted(ck_sorted, np.arange(ncx * ncy))
+    ends = np.searchsorted(ck_sorted, np.arange(ncx * ncy), side="right")
+
+    # columns: cell and local coordinates
+    ci = np.clip(np.searchsorted(gx, xc, side="right") - 1, 0, ncx - 1)
+    cj = np.clip(np.searchsorted(gy, yc, side="right") - 1, 0, ncy - 1)
+    u_all = (xc - gx[ci]) / (gx[ci + 1] - gx[ci])
+    v_all = (yc - gy[cj]) / (gy[cj + 1] - gy[cj])
+    col_i = np.repeat(np.arange(nx), ny)
+    col_j = np.tile(np.arange(ny), nx)
+    ncol = nx * ny
+    for c0 in range(0, ncol, chunk):
+        cols = np.arange(c0, min(c0 + chunk, ncol))
+        ii, jj = col_i[cols], col_j[cols]
+        ck = ci[ii].astype(np.int64) * ncy + cj[jj]
+        s, e = starts[ck], ends[ck]
+        n = e - s
+        if n.sum() == 0:
+            continue
+        pc = np.repeat(cols, n)  # (pair) column
+        offs = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+        pe = eorder[np.repeat(s, n) + offs]  # (pair) element
+        u = u_all[col_i[pc]]
+        v = v_all[col_j[pc]]
+        lo, hi, inside = _interp_element(mesh.elem_missing[pe], cr[pe], occ.zlo, occ.zhi, u, v)
+        keep = inside & (hi > lo)
+        pc, pe, lo, hi = pc[keep], pe[keep], lo[keep], hi[keep]
+        if len(pc) == 0:
+            continue
+        # voxel index range whose centres lie in [lo, hi)
+        k0 = np.clip(np.ceil((lo - z0) / sz - 0.5).astype(np.int64), 0, nz)
+        k1 = np.clip(np.ceil((hi - z0) / sz - 0.5).astype(np.int64), 0, nz)
+        cnt = k1 - k0
+        sel = cnt > 0
+        pc, pe, lo, hi, k0, cnt = pc[sel], pe[sel], lo[sel], hi[sel], k0[sel], cnt[sel]
+        if len(pc) == 0:
+            continue
+        vc = np.repeat(pc, cnt)
+        vk = np.repeat(k0, cnt) + (np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+        ve = np.repeat(pe, cnt)
+        dist = np.abs(zc[vk] - np.repeat(0.5 * (lo + hi), cnt)).astype(np.float32)
+        flat = vc * nz + vk
+        # count claims; winner = smallest distance (ties -> lower element index, deterministic)
+        order = np.lexsort((ve, dist, flat))
+        flat_o = flat[order]
+        first = np.ones(len(flat_o), bool)
+        first[1:] = flat_o[1:] != flat_o[:-1]
+        conflicts += int(len(np.unique(flat_o[~first])))
+        win = order[first]
+        lf = lab_flat.reshape(-1)
+        lf[flat[win]] = (mesh.elem_tow[ve[win]] + 1).astype(lf.dtype)
+        if fib is not None:
+            fib.reshape(-1, 3)[flat[win]] = mesh.elem_fibre[ve[win]].astype(np.float32)
+    label_genus = np.concatenate([[-1], mesh.tow_genus]).astype(np.int32)
+    gen = (label_genus[labels] + 1).astype(_label_dtype(len(mesh.genus_names) + 1))
+    return VoxelImage(labels=labels, genus=gen, origin=np.array([x0, y0, z0]), spacing=np.array([sx, sy, sz]),
+                      tow_names=mesh.tow_names, genus_names=mesh.genus_names, label_genus=label_genus,
+                      fibre=None if fib is None else fib.reshape(nx, ny, nz, 3), conflicts=conflicts)
+
+
+def _image_of(specimen, options: dict) -> VoxelImage:
+    if isinstance(specimen, VoxelImage):
+        _check_left(options, "voxel")
+        return specimen
+    keys = ("nx", "ny", "nz", "dz", "zrange", "fibre", "chunk", "min_thickness", "fibre_window")
+    vopts = {k: options.pop(k) for k in list(options) if k in keys}
+    _check_left(options, "voxel")
+    return voxelize(specimen, **vopts)
+
+
+def _save_npy(path: Path, arr: np.ndarray) -> None:
+    with atomic_path(path, suffix=".npy") as tmp:
+        with open(tmp, "wb") as fh:
+            np.save(fh, arr)
+
+
+def write_npy(path: str | os.PathLike, specimen, **options) -> VoxelImage:
+    """Write the voxel label image as ``.npy`` with the genus image and a JSON sidecar.
+
+    Options are those of :func:`voxelize` (``nz=20``, ``dz=``, ``nx=``, ``ny=``, ``fibre=True``).
+    Files: ``path`` (labels), ``<stem>_genus.npy``, ``<stem>_fibre.npy`` (if ``fibre``),
+    ``<stem>.json``.
+    """
+    img = _image_of(specimen, dict(options))
+    p = Path(path)
+    _save_npy(p, img.labels)
+    _save_npy(p.with_name(p.stem + "_genus.npy"), img.genus)
+    files = [p.name, p.stem + "_genus.npy"]
+    if img.fibre is not None:
+        _save_npy(p.with_name(p.stem + "_fibre.npy"), img.fibre)
+        files.append(p.stem + "_fibre.npy")
+    meta = img.metadata()
+    meta["files"] = {"labels": files[0], "genus": files[1], **({"fibre": files[2]} if len(files) > 2 else {})}
+    with atomic_path(p.with_suffix(".json"), suffix=".json") as tmp:
+        tmp.write_text(json.dumps(meta, indent=1))
+    return img
+
+
+_VTK_TYPES = {np.dtype(np.uint8): "UInt8", np.dtype(np.uint16): "UInt16", np.dtype(np.int32): "Int32",
+              np.dtype(np.float32): "Float32", np.dtype(np.float64): "Float64"}
+
+
+def write_vti(path: str | os.PathLike, specimen, **options) -> VoxelImage:
+    """Write the voxel label image as a VTK XML ImageData file (cell data, raw appended).
+
+    Cell arrays: ``tow_label`` (tow id + 1, 0 matrix), ``genus_label`` (genus + 1)
+    and, with ``fibre=True``, ``fibre_dir``.  Field data is not used; the label
+    -> name table is written as an XML comment and in a ``.json`` sidecar.
+    """
+    img = _image_of(specimen, dict(options))
+    nx, ny, nz = img.shape
+    arrays = [("tow_label", img.labels, 1), ("genus_label", img.genus, 1)]
+    if img.fibre is not None:
+        arrays.append(("fibre_dir", img.fibre, 3))
+    blobs, heads, offset = [], [], 0
+    for name, arr, ncomp in arrays:
+        # VTK order: x fastest -> Fortran order of [i, j, k]
+        if ncomp == 1:
+            data = np.asfortranarray(arr).tobytes(order="F")
+        else:
+            data = np.ascontiguousarray(np.transpose(arr, (2, 1, 0, 3))).tobytes()
+        blob = np.uint64(len(data)).tobytes() + data
+        heads.append(f'      <DataArray type="{_VTK_TYPES[arr.dtype]}" Name="{name}" '
+                     f'NumberOfComponents="{ncomp}" format="appended" offset="{offset}"/>\n')
+        blobs.append(blob)
+        offset += len(blob)
+    o, s = img.origin, img.spacing
+    names = "; ".join(f"{k + 1}={n}" for k, n in enumerate(img.tow_names))
+    header = (
+        '<?xml version="1.0"?>\n'
+        f"<!-- textile-dsl voxel labels: 0=matrix; {names} -->\n"
+        '<VTKFile type="ImageData" version="1.0" byte_order="LittleEndian" header_type="UInt64">\n'
+        f'  <ImageData WholeExtent="0 {nx} 0 {ny} 0 {nz}" Origin="{o[0]:.9g} {o[1]:.9g} {o[2]:.9g}" '
+        f'Spacing="{s[0]:.9g} {s[1]:.9g} {s[2]:.9g}">\n'
+        f'    <Piece Extent="0 {nx} 0 {ny} 0 {nz}">\n'
+        '      <CellData Scalars="tow_label">\n' + "".join(heads) +
+        '      </CellData>\n    </Piece>\n  </ImageData>\n'
+        '  <AppendedData encoding="raw">\n   _'
+    )
+    with atomic_path(path, suffix=".vti") as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(header.encode())
+            for b in blobs:
+                fh.write(b)
+            fh.write(b"\n  </AppendedData>\n</VTKFile>\n")
+    return img
+
+
+def read_vti(path: str | os.PathLike) -> dict:
+    """Read a ``.vti`` written by :func:`write_vti` (raw appended cell data).
+
+    Returns a dict with ``origin``, ``spacing``, ``shape`` and one (nx, ny, nz[, 3])
+    array per cell data array.
+    """
+    import re
+    import xml.etree.ElementTree as ET
+
+    raw = Path(path).read_bytes()
+    mark = raw.find(b"<AppendedData")
+    if mark < 0:
+        raise FormatError(f"{path}: not a raw-appended VTK ImageData file")
+    start = raw.find(b"_", mark) + 1
+    head = raw[:mark].decode() + "</VTKFile>"
+    head = re.sub(r"<!--.*?-->", "", head, flags=re.S)
+    try:
+        root = ET.fromstring(head[head.find("<VTKFile"):])
+    except ET.ParseError as exc:
+        raise FormatError(f"{path}: malformed VTK XML header ({exc})") from None
+    img = root.find("ImageData")
+    ext = [int(v) for v in img.get("WholeExtent").split()]
+    nx, ny, nz = ext[1] - ext[0], ext[3] - ext[2], ext[5] - ext[4]
+    out = {"origin": np.array([float(v) for v in img.get("Origin").split()]),
+           "spacing": np.array([float(v) for v in img.get("Spacing").split()]), "shape": (nx, ny, nz)}
+    inv = {v: k for k, v in _VTK_TYPES.items()}
+    for da in img.iter("DataArray"):
+        off = start + int(da.get("offset"))
+        nbytes = int(np.frombuffer(raw[off:off + 8], np.uint64)[0])
+        arr = np.frombuffer(raw[off + 8:off + 8 + nbytes], inv[da.get("type")])
+        ncomp = int(da.get("NumberOfComponents", "1"))
+        if ncomp == 1:
+            out[da.get("Name")] = arr.reshape((nx, ny, nz), order="F")
+        else:
+            out[da.get("Name")] = arr.reshape(nz, ny, nx, ncomp).transpose(2, 1, 0, 3)
+    return out
