@@ -87,7 +87,7 @@ def read_source(path_or_text, filename: str | None = None) -> tuple[str, str]:
     if isinstance(path_or_text, bytes):
         return _decode(path_or_text, filename or "<bytes>"), filename or "<bytes>"
     if isinstance(path_or_text, str) and ("\n" in path_or_text or "{" in path_or_text
-                                          or not path_or_text.strip()):
+                                          or not path_or_text.lstrip("\ufeff").strip()):
         if len(path_or_text) > MAX_SOURCE_BYTES:
             raise DSLSyntaxError(f"source text is too long ({len(path_or_text)} characters; the limit is "
                                  f"{MAX_SOURCE_BYTES})")
@@ -151,7 +151,7 @@ def parse_syntax(text: str, filename: str = "<string>") -> ast.TextileNode:
         With a plain message naming the expected tokens by their display text.
     """
     if not text.strip() or all(line.strip().startswith("#") or not line.strip() for line in text.splitlines()):
-        raise DSLSyntaxError("the file is empty: expected 'textile NAME { ... }'", SourceSpan(filename, 1, 1),
+        raise DSLSyntaxError("the file is empty: expected 'textile <name> { ... }'", SourceSpan(filename, 1, 1),
                              hint="a .tex file holds one textile, e.g. 'textile plain_weave { cell 4 mm x 4 mm ... }'",
                              source=text)
     lark = get_lark()
