@@ -1,0 +1,91 @@
+"""``textile-dsl calibrate``: iterate input sigma/zeta until an ensemble hits the file's targets (Sec. 3.5).
+
+Example::
+
+    textile-dsl calibrate angle_interlock -n 200 --cells 1x1 --grid 120x60 -o angle_interlock_calibrated.tex
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .._util import atomic_path
+from ..errors import OptionError
+from .common import resolve_architecture, specimen_size_from_args
+from .ensemble import add_run_args, grid_kwargs, progress_bar
+
+__all__ = ["register"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("calibrate", help="calibrate the input sigma/zeta to hit the file's targets",
+                              description="Iterate the input RMSD sigma and correlation length zeta of each "
+                                          "genus and variable until the ensemble's measured output statistics "
+                                          "equal the targets in the file (Rinaldi et al. 2012, Sec. 3.5). "
+                                          "Writes the calibrated .tex and a before/after table.")
+    add_run_args(p)
+    p.add_argument("-o", "--output", metavar="OUT.tex", default=None,
+                   help="calibrated file (default: FILE_calibrated.tex in the current directory)")
+    p.add_argument("--table", metavar="TABLE.md", default=None,
+                   help="before/after table (default: OUT with suffix .md)")
+    p.add_argument("--procedure", default="markov", choices=["markov", "smoothed", "cross-correlated"])
+    p.add_argument("--variables", default="xi,z",
+                   help="comma-separated variables to calibrate (default xi,z; 'all' = every stochastic one)")
+    p.add_argument("--tol-sigma", type=float, default=0.02, help="relative tolerance on sigma (default 0.02)")
+    p.add_argument("--tol-zeta", type=float, default=0.05, help="relative tolerance on zeta (default 0.05)")
+    p.add_argument("--max-iter", type=int, default=6, help="ensembles to run at most (default 6)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..api import load
+    from ..calibration import CalibrationError, before_after_table, calibrate
+    from ..model import VARIABLES
+
+    path = resolve_architecture(args.file)
+    arch = load(path)
+    if args.variables.strip() == "all":
+        variables = None
+    else:
+        variables = tuple(v.strip() for v in args.variables.split(",") if v.strip())
+        bad = [v for v in variables if v not in VARIABLES]
+        if bad:
+            raise OptionError(f"unknown variable(s) {', '.join(bad)} (expected {', '.join(VARIABLES)})")
+    size = specimen_size_from_args(args)
+    out = Path(args.output) if args.output else Path(f"{path.stem}_calibrated.tex")
+    table = Path(args.table) if args.table else out.with_suffix(".md")
+    bars = {}
+
+    def cb(it, done, total):
+        if it not in bars:
+            for c in bars.values():
+                c[1]()
+            bars[it] = progress_bar(f"iteration {it}", args.quiet)
+        if bars[it][0]:
+            bars[it][0](done, total)
+
+    try:
+        res = calibrate(arch, n=args.n, seed=args.seed, cells=size.get("cells", (1, 1)), size=size.get("size"),
+                        procedure=args.procedure, variables=variables, tol_sigma=args.tol_sigma,
+                        tol_zeta=args.tol_zeta, max_iter=args.max_iter, workers=args.workers,
+                        scheduler=args.scheduler, callback=cb, **grid_kwargs(args))
+    finally:
+        for c in bars.values():
+            c[1]()
+    if res.tex is not None:
+        header = "" if res.converged else "# NOT CONVERGED: " + res.message.replace("\n", " ") + "\n"
+        with atomic_path(out) as tmp:
+            tmp.write_text(header + res.tex)
+    hist = ["| iteration | max error / tolerance |", "|---|---|"]
+    hist += [f"| {h['iteration']} | {h['max_error']:.2f} |" for h in res.history]
+    body = (f"# Calibration of {arch.name}\n\n{res.message}\n\n"
+            f"Command: `textile-dsl calibrate {' '.join(sys.argv[2:])}`\n\n" + before_after_table(res)
+            + "\n" + "\n".join(hist) + "\n")
+    with atomic_path(table) as tmp:
+        tmp.write_text(body)
+    print(before_after_table(res))
+    print(f"{res.message}\nwrote {out} and {table}")
+    if not res.converged:
+        raise CalibrationError(res.message)
+    return 0

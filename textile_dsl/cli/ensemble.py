@@ -1,0 +1,130 @@
+"""``textile-dsl ensemble``: generate N specimens, measure them, write the report (issue 5).
+
+Example::
+
+    textile-dsl ensemble angle_interlock -n 200 --cells 1x1 --grid 120x60 --seed 0 -o out/ --procedure all
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..errors import OptionError
+from .common import add_specimen_size_args, parse_pair, resolve_architecture, specimen_size_from_args
+
+__all__ = ["register", "add_run_args", "progress_bar", "grid_kwargs"]
+
+
+def add_run_args(p) -> None:
+    """Options shared by ``ensemble`` and ``calibrate``."""
+    p.add_argument("file", metavar="FILE", help="architecture .tex file or bundled name")
+    p.add_argument("-n", type=int, default=200, help="specimens in the ensemble (default 200)")
+    add_specimen_size_args(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--grid", metavar="NXxNY", help="grid points of each specimen (default: 0.1 mm spacing)")
+    g.add_argument("--spacing", type=float, metavar="MM", help="grid spacing in mm")
+    p.add_argument("--seed", type=int, default=0, help="root seed (SeedSequence(seed).spawn(n))")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                   help="run on a Dask distributed cluster instead of local processes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def grid_kwargs(args) -> dict:
+    if getattr(args, "grid", None):
+        return {"grid": parse_pair(args.grid, "--grid", integer=True)}
+    if getattr(args, "spacing", None) is not None:
+        if not args.spacing > 0:
+            raise OptionError(f"--spacing must be positive, not {args.spacing}")
+        return {"spacing": float(args.spacing)}
+    return {}
+
+
+def progress_bar(desc: str, quiet: bool):
+    """A (callback, close) pair drawing a tqdm bar from the library's ``callback(done, total)``."""
+    if quiet:
+        return None, lambda: None
+    from tqdm import tqdm
+
+    state = {"bar": None}
+
+    def cb(done, total):
+        if state["bar"] is None:
+            state["bar"] = tqdm(total=total, desc=desc, unit="specimen", file=sys.stderr, leave=True)
+        state["bar"].update(done - state["bar"].n)
+
+    def close():
+        if state["bar"] is not None:
+            state["bar"].close()
+            state["bar"] = None
+
+    return cb, close
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("ensemble", help="generate an ensemble, measure its statistics, write a report",
+                              description="Generate N virtual specimens, measure every tow section as uCT data "
+                                          "are measured (reference-period collation), and write report.json, "
+                                          "report.md and pictures (Table 4, Figs. 12, 13, B.1 of Rinaldi et al.).")
+    add_run_args(p)
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--save-specimens", action="store_true", help="write DIR/specimen_NNN.npz for every specimen")
+    p.add_argument("--procedure", default="markov",
+                   choices=["markov", "smoothed", "cross-correlated", "all"],
+                   help="generator procedure(s) (default markov)")
+    p.add_argument("--size-study", metavar="NXxNY,...", default=None,
+                   help="also measure the RMSD spread for these specimen sizes (W^-1/2 narrowing)")
+    p.add_argument("--size-study-n", type=int, default=50, help="specimens per size in the size study")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..api import load
+    from ..ensemble import PROCEDURES, run_ensemble
+    from ..report import size_study, write_report
+
+    if args.n < 1:
+        raise OptionError(f"-n must be at least 1, not {args.n}")
+    arch = load(resolve_architecture(args.file))
+    topo = arch.compile(**specimen_size_from_args(args))
+    gk = grid_kwargs(args)
+    procs = list(PROCEDURES) if args.procedure == "all" else [args.procedure]
+    out = Path(args.output)
+    runs = {}
+    for proc in procs:
+        cb, close = progress_bar(proc, args.quiet)
+        save = out / "specimens" / proc if args.save_specimens and len(procs) > 1 else (
+            out if args.save_specimens else None)
+        try:
+            res = run_ensemble(topo, args.n, seed=args.seed, procedure=proc, workers=args.workers,
+                               scheduler=args.scheduler, keep_trial=True, save_dir=save, callback=cb, **gk)
+        finally:
+            close()
+        runs[proc] = {"result": res, "collation": res.collate(), "trial": res.collate(trial=True)}
+    study = None
+    if args.size_study:
+        sizes = [parse_pair(s, "--size-study", integer=True) for s in args.size_study.split(",") if s.strip()]
+        cb, close = progress_bar("size study", args.quiet)
+        try:
+            study = size_study(arch, sizes, n=args.size_study_n, seed=args.seed, procedure=procs[0],
+                               workers=args.workers, scheduler=args.scheduler, callback=cb,
+                               spacing=gk.get("spacing"))
+        finally:
+            close()
+    meta = {"command": "textile-dsl ensemble " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else "",
+            "file": str(resolve_architecture(args.file)), "n": args.n, "seed": args.seed}
+    write_report(out, arch, runs, study=study, meta=meta)
+    for proc, run_ in runs.items():
+        res = run_["result"]
+        print(f"{proc}: {res.n} specimens ({res.grid[0]}x{res.grid[1]}) in {res.elapsed:.1f} s; "
+              f"report in {out / 'report.md'}")
+        from ..report import comparison_rows
+
+        for r in comparison_rows(run_["collation"], arch):
+            se = r["sigma_err"]
+            ze = r["zeta_err"]
+            print(f"  {r['genus']:>12s} {r['variable']:<6s} sigma {r['sigma']:.4g} "
+                  f"({'n/a' if se is None else f'{se:+.1%}'})  zeta {r['zeta'] if r['zeta'] is None else round(r['zeta'], 3)} "
+                  f"({'n/a' if ze is None else f'{ze:+.1%}'})")
+    return 0
