@@ -1,0 +1,17 @@
+"""The generic stochastic generator: trial tows, topological corrections, corrected specimen.
+
+Modules (the pipeline's steps, Fig. 10 of Rinaldi et al. 2012):
+
+- :mod:`.grid`: the common cell-centred x-y grid (Eq. 5);
+- :mod:`.trial`: trial sections, systematic profiles + Markov-chain deviations, cross-correlation;
+- :mod:`.discretize`: ellipses -> sparse z-interval records, area-conserving (Appendix A);
+- :mod:`.edge_retreat`: rho-ordering by edge retreat + area-restoring dilation (3.3(b), 3.4(a));
+- :mod:`.zorder`: z-ordering at multiply occupied points (3.3(c), 3.4(b)), vectorised;
+- :mod:`.smoothing`: constrained along-fibre smoothing of the corrections (3.4(c));
+- :mod:`.verify`: interpenetration / ordering checks;
+- :mod:`.pipeline`: :func:`generate`, the sequence of the steps above.
+"""
+
+from .pipeline import PROCEDURES, STAGES, generate
+
+__all__ = ["generate", "PROCEDURES", "STAGES"]

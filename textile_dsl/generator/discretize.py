@@ -1,0 +1,182 @@
+"""Step 2: discretise elliptical sections into z-intervals at grid points (Eq. 5, Fig. 5, Appendix A).
+
+A section (centroid xi, z; area A; aspect ar = width/height; orientation theta) is the
+ellipse with semi-axes ``a = w/2`` along the tow normal n and ``b = h/2`` along z
+(``h = sqrt(4 A / (pi ar))``, ``w = ar h``), rotated by theta about the tow axis
+(positive theta lifts the +n end).  In the tow's perpendicular plane, with u the
+distance along n from the centroid, its vertical chord is
+
+    c(u) = 2 H sqrt(1 - (u/U)^2),  U = sqrt(a^2 cos^2 theta + b^2 sin^2 theta),  H = a b / U,
+
+centred on the line ``z = z_c + k u`` (k = sin cos (1/b^2 - 1/a^2) / (sin^2/a^2 + cos^2/b^2)).
+On the grid plane of the section a cross-axis distance dy is ``u = nperp dy``.
+
+Area-conserving discretisation (Appendix A).  Grid point j stands for the strip
+``[j dc, (j+1) dc]`` of the cross axis.  The section occupies every point whose strip the
+ellipse reaches; this is exactly Appendix A's rule (1): the last point is kept, and the
+section extended to the next point, whenever the ellipse's extremum is nearer that
+next point than half a spacing beyond the last point inside.  The interval at point j is
+centred on the chord midline at the point (clamped to |u| <= U) with length equal to the
+mean chord over the strip, ``(G(u2) - G(u1)) / (u2 - u1)``, ``G`` the exact antiderivative
+of c; finally (rule 2) the lengths of each section are rescaled so that its discrete area
+``nperp * dc * sum(zhi - zlo)`` equals A exactly (sections cut by the specimen edge keep
+the area of their part inside).  Storage is sparse: one record per (tow, grid point).
+
+Notes
+-----
+O(total occupied points), fully vectorised over sections.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .grid import Grid
+from .trial import Sections
+
+__all__ = ["Records", "discretize", "ellipse_geometry"]
+
+
+@dataclass
+class Records:
+    """Sparse occupancy of all tows plus the section table that indexes it.
+
+    Records are grouped by section (contiguous), and within a section sorted by the
+    cross-axis index ``col``.  Section k owns records ``start[k] : start[k]+count[k]``,
+    covering columns ``col0[k] .. col0[k]+count[k]-1`` without holes.
+    ``sec_area`` is the target (perpendicular) area of each section (mm^2).
+    """
+
+    tow: np.ndarray  # int32 (R,)
+    i: np.ndarray  # int32 (R,)
+    j: np.ndarray  # int32 (R,)
+    zlo: np.ndarray  # float64 (R,)
+    zhi: np.ndarray  # float64 (R,)
+    sec_tow: np.ndarray  # int32 (S,)
+    sec_row: np.ndarray  # int32 (S,)
+    sec_axis: np.ndarray  # int8 (S,)
+    sec_col0: np.ndarray  # int64 (S,)
+    sec_count: np.ndarray  # int64 (S,)
+    sec_nperp: np.ndarray  # float64 (S,)
+    sec_area: np.ndarray  # float64 (S,)
+
+    @property
+    def sec_start(self) -> np.ndarray:
+        out = np.zeros(len(self.sec_count), dtype=np.int64)
+        np.cumsum(self.sec_count[:-1], out=out[1:])
+        return out
+
+    @property
+    def rec_sec(self) -> np.ndarray:
+        """Section index of every record."""
+        return np.repeat(np.arange(len(self.sec_count)), self.sec_count)
+
+    def col(self, sec_of_rec: np.ndarray | None = None) -> np.ndarray:
+        """Cross-axis index of every record (j for axis-0 tows, i for axis-1 tows)."""
+        s = self.rec_sec if sec_of_rec is None else sec_of_rec
+        return np.where(self.sec_axis[s] == 0, self.j, self.i)
+
+    def section_area(self) -> np.ndarray:
+        """Current discrete perpendicular area of each section: nperp * dc * sum(zhi - zlo)."""
+        t = self.zhi - self.zlo
+        start = self.sec_start
+        out = np.zeros(len(self.sec_count))
+        nz = self.sec_count > 0
+        if len(t):
+            out[nz] = np.add.reduceat(t, start[nz])
+        return out * self._dc * self.sec_nperp
+
+    _dc: np.ndarray = None  # type: ignore[assignment]  # cross spacing per section (set by discretize)
+
+    def copy(self) -> "Records":
+        r = Records(*(getattr(self, f).copy() for f in (
+            "tow", "i", "j", "zlo", "zhi", "sec_tow", "sec_row", "sec_axis", "sec_col0", "sec_count",
+            "sec_nperp", "sec_area")))
+        r._dc = self._dc
+        return r
+
+    def subset(self, keep: np.ndarray, sec_col0: np.ndarray, sec_count: np.ndarray) -> "Records":
+        """Records where ``keep`` is true, with the given new section extents."""
+        r = Records(self.tow[keep], self.i[keep], self.j[keep], self.zlo[keep], self.zhi[keep],
+                    self.sec_tow, self.sec_row, self.sec_axis, sec_col0, sec_count, self.sec_nperp,
+                    self.sec_area)
+        r._dc = self._dc
+        return r
+
+
+def ellipse_geometry(area, aspect, angle_deg):
+    """(U, H, k): perpendicular half-extent, half chord at the centre, midline slope."""
+    h = np.sqrt(4.0 * area / (np.pi * aspect))
+    a = 0.5 * aspect * h
+    b = 0.5 * h
+    th = np.deg2rad(angle_deg)
+    c, s = np.cos(th), np.sin(th)
+    U = np.sqrt((a * c) ** 2 + (b * s) ** 2)
+    H = a * b / U
+    A2 = s * s / (a * a) + c * c / (b * b)
+    k = s * c * (1.0 / (b * b) - 1.0 / (a * a)) / A2
+    return U, H, k
+
+
+def _G(u, U, H):
+    t = np.clip(u / U, -1.0, 1.0)
+    return H * U * (t * np.sqrt(1.0 - t * t) + np.arcsin(t))
+
+
+def discretize(sec: Sections, grid: Grid, n_tows: int) -> Records:
+    """Turn trial sections into sparse z-interval records (see module docstring)."""
+    xi, zc, area, aspect, angle = sec.values
+    U, H, k = ellipse_geometry(area, aspect, angle)
+    axis = sec.axis
+    dc = np.where(axis == 0, grid.dy, grid.dx)
+    nc = np.where(axis == 0, grid.ny, grid.nx)
+    half = U / sec.nperp
+    lo = (sec.centre - half) / dc
+    hi = (sec.centre + half) / dc
+    col0 = np.floor(lo).astype(np.int64)
+    col1 = np.ceil(hi).astype(np.int64) - 1
+    col1 = np.maximum(col1, col0)  # a section always reaches the strip of its centre
+    clipped = (col0 < 0) | (col1 > nc - 1)
+    col0 = np.maximum(col0, 0)
+    col1 = np.minimum(col1, nc - 1)
+    count = np.maximum(col1 - col0 + 1, 0)
+    S = len(count)
+    start = np.zeros(S, dtype=np.int64)
+    np.cumsum(count[:-1], out=start[1:])
+    R = int(count.sum())
+    rs = np.repeat(np.arange(S), count)
+    col = (np.arange(R) - start[rs]) + col0[rs]
+    npr = sec.nperp[rs]
+    dcr = dc[rs]
+    u1 = (col * dcr - sec.centre[rs]) * npr
+    u2 = u1 + dcr * npr
+    Ur, Hr = U[rs], H[rs]
+    thick = (_G(u2, Ur, Hr) - _G(u1, Ur, Hr)) / (u2 - u1)
+    um = np.clip(0.5 * (u1 + u2), -Ur, Ur)
+    mid = zc[rs] + k[rs] * um
+    # rule (2): rescale so that the discrete area is exactly A (unclipped sections)
+    disc = np.zeros(S)
+    nz = count > 0
+    if R:
+        disc[nz] = np.add.reduceat(thick, start[nz]) * dc[nz] * sec.nperp[nz]
+    scale = np.ones(S)
+    ok = nz & ~clipped & (disc > 0)
+    scale[ok] = area[ok] / disc[ok]
+    thick = thick * scale[rs]
+    target = np.where(ok, area, disc * scale)
+    rows = sec.row[rs].astype(np.int32)
+    col = col.astype(np.int32)
+    ax0 = axis[rs] == 0
+    rec = Records(
+        tow=sec.tow[rs].astype(np.int32),
+        i=np.where(ax0, rows, col).astype(np.int32),
+        j=np.where(ax0, col, rows).astype(np.int32),
+        zlo=mid - 0.5 * thick,
+        zhi=mid + 0.5 * thick,
+        sec_tow=sec.tow.astype(np.int32), sec_row=sec.row.astype(np.int32), sec_axis=axis.astype(np.int8),
+        sec_col0=col0, sec_count=count, sec_nperp=sec.nperp.astype(float), sec_area=target,
+    )
+    rec._dc = dc
+    return rec

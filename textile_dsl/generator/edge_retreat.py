@@ -1,0 +1,200 @@
+"""Step 3: rho-ordering by edge retreat (Section 3.3(b), Figs. 6-7) with area-conserving dilation (3.4(a)).
+
+For every pair of same-genus tows (m left of n per O^(rho)) and every marching row on
+which their sections share grid points, the Eq. (6) states of the shared points are
+collected into a bit mask (1: m above n, 2: m below n, 4: overlap).  Points where either
+tow has a zero-length interval (an abutment facet, no material) are ignored.  A row is
+retreated when
+
+(i)  some shared point overlaps (mask & 4), or
+(ii) the row's states differ from those of the same pair on row r-1 or r+1 (both rows
+     sharing points), i.e. unless both masks are the same single state.
+
+Retreat: the new common point is ``c* = ceil((j_>^(m) + j_<^(n)) / 2)``; m keeps columns
+<= c*, n keeps columns >= c*.  c* is the tow abutment: both tows keep the point with a
+zero-length interval at their own mid-surface (the vertical facet of Fig. 7(b) has no
+thickness on a point grid, which keeps the zero-interpenetration invariant strict), and
+the pair is tagged there.  Each retreated section is then dilated in z about its
+mid-surface by a factor ``1 + c w`` that decreases linearly from the retreated edge
+(w = 1) to the far edge (w = 0) (both edges retreated: uniform), with c chosen so that
+the section's area returns to its target (Fig. 7(c)).  The pass is repeated until no
+row qualifies (dilation can create new overlaps on other rows' neighbours).
+
+Notes
+-----
+Vectorised over sections: candidate pairs by sorting sections by (genus, row, first
+column); cost O(S log S + shared points) per pass, S = number of sections.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .discretize import Records
+
+__all__ = ["edge_retreat", "pair_states", "same_genus_pairs", "TOL"]
+
+TOL = 1e-12
+MAX_PASSES = 12
+
+
+def same_genus_pairs(rec: Records, genus: np.ndarray, Orho: np.ndarray):
+    """Pairs of sections (left, right) of same-genus tows on the same row that share columns."""
+    cnt = rec.sec_count
+    ne = np.flatnonzero(cnt > 0)
+    g = genus[rec.sec_tow[ne]]
+    c0 = rec.sec_col0[ne]
+    c1 = c0 + cnt[ne] - 1
+    order = ne[np.lexsort((c0, rec.sec_row[ne], g))]
+    gs = genus[rec.sec_tow[order]]
+    rs = rec.sec_row[order]
+    c0s = rec.sec_col0[order]
+    c1s = c0s + rec.sec_count[order] - 1
+    A, B = [], []
+    for k in range(1, len(order)):
+        hit = (gs[:-k] == gs[k:]) & (rs[:-k] == rs[k:]) & (c0s[k:] <= c1s[:-k])
+        if not hit.any():
+            break
+        idx = np.flatnonzero(hit)
+        A.append(order[idx])
+        B.append(order[idx + k])
+    if not A:
+        e = np.zeros(0, np.int64)
+        return e, e
+    a, b = np.concatenate(A), np.concatenate(B)
+    o = Orho[rec.sec_tow[a], rec.sec_tow[b]]
+    keep = o != 0
+    a, b, o = a[keep], b[keep], o[keep]
+    left = np.where(o < 0, a, b)  # O^(rho)[m, n] = -1: m left of (lower rho than) n
+    right = np.where(o < 0, b, a)
+    return left, right
+
+
+def pair_states(rec: Records, left: np.ndarray, right: np.ndarray, start: np.ndarray):
+    """Per pair: bit mask of Eq. (6) states over shared points with material; shared column range."""
+    c0L, c0R = rec.sec_col0[left], rec.sec_col0[right]
+    c1L, c1R = c0L + rec.sec_count[left] - 1, c0R + rec.sec_count[right] - 1
+    lo = np.maximum(c0L, c0R)
+    hi = np.minimum(c1L, c1R)
+    n = np.maximum(hi - lo + 1, 0)
+    P = len(left)
+    tot = int(n.sum())
+    if tot == 0:
+        return np.zeros(P, np.int64), lo, hi
+    ps = np.repeat(np.arange(P), n)
+    off = np.zeros(P, np.int64)
+    np.cumsum(n[:-1], out=off[1:])
+    col = lo[ps] + (np.arange(tot) - off[ps])
+    iL = start[left][ps] + col - c0L[ps]
+    iR = start[right][ps] + col - c0R[ps]
+    zl_lo, zl_hi = rec.zlo[iL], rec.zhi[iL]
+    zr_lo, zr_hi = rec.zlo[iR], rec.zhi[iR]
+    st = np.where(zl_lo >= zr_hi - TOL, 1, np.where(zl_hi <= zr_lo + TOL, 2, 4))
+    mat = ((zl_hi - zl_lo) > TOL) & ((zr_hi - zr_lo) > TOL)
+    st = np.where(mat, st, 0)
+    mask = np.zeros(P, np.int64)
+    nz = n > 0
+    mask[nz] = np.bitwise_or.reduceat(st, off[nz])
+    return mask, lo, hi
+
+
+def _flag_rows(rec: Records, left, right, mask):
+    """Rows to retreat: condition (i) or (ii)."""
+    tl, tr, row = rec.sec_tow[left], rec.sec_tow[right], rec.sec_row[left]
+    o = np.lexsort((row, tr, tl))
+    flag = (mask & 4) != 0
+    if len(o) > 1:
+        a, b = o[:-1], o[1:]
+        adj = (tl[a] == tl[b]) & (tr[a] == tr[b]) & (row[b] == row[a] + 1)
+        ma, mb = mask[a], mask[b]
+        single = (ma == mb) & ((ma == 1) | (ma == 2))
+        differ = adj & (ma != 0) & (mb != 0) & ~single
+        flag[a[differ]] = True
+        flag[b[differ]] = True
+    return flag
+
+
+def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray):
+    """Apply edge retreat until no row qualifies.
+
+    Returns
+    -------
+    Records, ndarray (K, 4), dict
+        The corrected records, abutment rows (tow_a, tow_b, i, j) and counters.
+    """
+    abut = []
+    info = {"edge_retreat_rows": 0, "edge_retreat_passes": 0, "edge_retreat_area_unrestored": 0,
+            "edge_retreat_conflicts": 0}
+    for _ in range(MAX_PASSES):
+        start = rec.sec_start
+        left, right = same_genus_pairs(rec, genus, Orho)
+        if len(left) == 0:
+            break
+        mask, lo, hi = pair_states(rec, left, right, start)
+        flag = _flag_rows(rec, left, right, mask)
+        if not flag.any():
+            break
+        info["edge_retreat_passes"] += 1
+        info["edge_retreat_rows"] += int(flag.sum())
+        L, Rr = left[flag], right[flag]
+        c1L = rec.sec_col0[L] + rec.sec_count[L] - 1
+        c0R = rec.sec_col0[Rr]
+        cstar = (c1L + c0R + 1) // 2  # mean of the old limits, rounded up
+        S = len(rec.sec_count)
+        col0 = rec.sec_col0.copy()
+        col1 = rec.sec_col0 + rec.sec_count - 1
+        new1 = col1.copy()
+        new0 = col0.copy()
+        np.minimum.at(new1, L, cstar)
+        np.maximum.at(new0, Rr, cstar)
+        cutR = np.zeros(S, bool)  # right edge retreated (section is the left tow of a retreated pair)
+        cutL = np.zeros(S, bool)
+        cutR[L] = True
+        cutL[Rr] = True
+        bad = new0 > new1
+        if bad.any():
+            info["edge_retreat_conflicts"] += int(bad.sum())
+            m = (new0[bad] + new1[bad]) // 2
+            new0[bad] = m
+            new1[bad] = m
+        changed = cutR | cutL
+        rs = rec.rec_sec
+        col = rec.col(rs)
+        keep = (col >= new0[rs]) & (col <= new1[rs])
+        # zero-length intervals at the abutment points
+        mid = 0.5 * (rec.zlo + rec.zhi)
+        t = rec.zhi - rec.zlo
+        facet = (cutL[rs] & (col == new0[rs])) | (cutR[rs] & (col == new1[rs]))
+        t = np.where(facet, 0.0, t)
+        # abutment tags (tow of L, tow of R, i, j) at c*
+        ax = rec.sec_axis[L]
+        rowL = rec.sec_row[L]
+        abut.append(np.stack([rec.sec_tow[L], rec.sec_tow[Rr], np.where(ax == 0, rowL, cstar),
+                              np.where(ax == 0, cstar, rowL)], axis=1))
+        # dilation weights
+        span = np.maximum(new1 - new0, 0).astype(float)
+        both = cutL & cutR
+        w = np.where(both[rs], 1.0,
+                     np.where(cutL[rs], (new1[rs] - col) / np.where(span[rs] > 0, span[rs], 1.0),
+                              (col - new0[rs]) / np.where(span[rs] > 0, span[rs], 1.0)))
+        w = np.where(span[rs] > 0, w, 1.0)
+        w = np.where(changed[rs] & keep, w, 0.0)
+        tk = np.where(keep, t, 0.0)
+        start_all = rec.sec_start
+        nzs = rec.sec_count > 0
+        sum_t = np.zeros(S)
+        sum_tw = np.zeros(S)
+        if len(tk):
+            sum_t[nzs] = np.add.reduceat(tk, start_all[nzs])
+            sum_tw[nzs] = np.add.reduceat(tk * w, start_all[nzs])
+        target = rec.sec_area / (rec._dc * rec.sec_nperp)
+        cfac = np.zeros(S)
+        okd = changed & (sum_tw > 0)
+        cfac[okd] = (target[okd] - sum_t[okd]) / sum_tw[okd]
+        info["edge_retreat_area_unrestored"] += int(np.count_nonzero(changed & ~(sum_tw > 0)))
+        t_new = t * (1.0 + cfac[rs] * w)
+        rec.zlo = mid - 0.5 * t_new
+        rec.zhi = mid + 0.5 * t_new
+        rec = rec.subset(keep, new0, new1 - new0 + 1)
+    abut_arr = np.concatenate(abut).astype(np.int32) if abut else np.zeros((0, 4), np.int32)
+    return rec, abut_arr, info

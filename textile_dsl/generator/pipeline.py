@@ -1,0 +1,185 @@
+"""The generator pipeline (the paper's Fig. 10 sequence), driven only by the compiled topology.
+
+Steps, in this order (each a function of its own module):
+
+1. ``trial``        trial tows: systematic profiles + Markov-chain deviations
+                    (optionally smoothed, or cross-correlated at crossovers);
+2. ``discretize``   elliptical sections -> z-intervals at grid points (Appendix A, area-conserving);
+3. ``edge_retreat`` rho-ordering of same-genus tows + linear z-dilation restoring section areas;
+4. ``zorder``       z-ordering at multiply occupied points, contiguous re-stacking
+                    (lengths and centre of mass unchanged);
+5. ``smoothing``    smoothing of the z corrections along the fibre direction, constrained so
+                    that no interpenetration or ordering error can be re-created;
+6. ``verify``       final check: no interpenetration; O^(z) obeyed; contacts tagged.
+
+No step looks at architecture or genus names: everything comes from O^(z), O^(rho),
+the tow list and the genera's profiles and statistics.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import GeneratorError, OptionError
+from ..specimen import CONTACT_ABUTMENT, CONTACT_Z, Occupancy, Specimen
+from .discretize import discretize
+from .edge_retreat import edge_retreat
+from .grid import make_grid
+from .smoothing import smooth_corrections
+from .trial import trial_sections
+from .verify import check_occupancy
+from .zorder import group_points, zorder
+
+__all__ = ["generate", "PROCEDURES", "STAGES"]
+
+PROCEDURES = ("markov", "smoothed", "cross-correlated")
+#: progress stages reported to ``callback(stage, fraction)``
+STAGES = ("trial", "discretize", "edge_retreat", "zorder", "smoothing", "verify")
+
+
+def _seed_of(rng):
+    """(SeedSequence, seed int or None) from an int / Generator / SeedSequence / None."""
+    if isinstance(rng, np.random.SeedSequence):
+        return rng, (int(rng.entropy) if isinstance(rng.entropy, int) and not rng.spawn_key else None)
+    if isinstance(rng, np.random.Generator):
+        # one child sequence drawn from the caller's generator: reproducible for a seeded generator
+        return np.random.SeedSequence(int(rng.integers(0, 2 ** 63))), None
+    if rng is None:
+        ss = np.random.SeedSequence()
+        return ss, None
+    if isinstance(rng, (bool, np.bool_)) or not isinstance(rng, (int, np.integer)) or int(rng) < 0:
+        raise OptionError(f"seed must be a non-negative integer, a numpy Generator or None, not {rng!r}")
+    return np.random.SeedSequence(int(rng)), int(rng)
+
+
+def _contacts(tow, i, j, zlo, zhi, ny):
+    """Z-contacts: consecutive intervals (sorted by z) at a point touching within 1e-9 mm."""
+    key = i.astype(np.int64) * ny + j
+    order, starts, sizes = group_points(key, zlo + 1e-3 * zhi)
+    R = len(order)
+    if R < 2:
+        return np.zeros((0, 5), np.int32)
+    a, b = order[:-1], order[1:]
+    same = np.ones(R - 1, bool)
+    same[starts[1:] - 1] = False
+    mat = ((zhi[a] - zlo[a]) > 1e-12) & ((zhi[b] - zlo[b]) > 1e-12)
+    touch = same & mat & (np.abs(zlo[b] - zhi[a]) <= 1e-9) & (tow[a] != tow[b])
+    a, b = a[touch], b[touch]
+    return np.stack([tow[a], tow[b], i[a], j[a], np.full(len(a), CONTACT_Z)], axis=1).astype(np.int32)
+
+
+def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", keep_trial=False,
+             callback=None) -> Specimen:
+    """Generate one corrected virtual specimen.
+
+    Parameters
+    ----------
+    topology : Topology
+        Compiled topology (tows, O^(z), O^(rho), crossings) of the specimen.
+    grid : (int, int), optional
+        Grid points (Nx, Ny) over ``[0, Lx] x [0, Ly]``.  Exclusive with ``spacing``.
+    spacing : float, optional
+        Grid spacing in mm (default 0.1).  Grid points are cell centres,
+        ``x_i = (i + 0.5) Lx / Nx``.
+    rng : int, numpy.random.Generator, SeedSequence or None
+        Seed.  The same int gives the same specimen (and the same ``specimen.npz`` bytes).
+    procedure : {"markov", "smoothed", "cross-correlated"}
+        How the trial deviations are made (Section 4.3 cases (i)-(iii)).
+    keep_trial : bool
+        Keep the uncorrected discretised trial tows in ``Specimen.trial``.
+    callback : callable(stage: str, fraction: float), optional
+        Progress report after each stage (see ``STAGES``).
+
+    Returns
+    -------
+    Specimen
+
+    Notes
+    -----
+    Time and memory O(occupied grid points) plus O(tows * rows) for the trial chains;
+    no loop over grid points in Python.
+    """
+    if procedure not in PROCEDURES:
+        raise OptionError(f"unknown procedure {procedure!r}; use one of {', '.join(PROCEDURES)}")
+    t0 = time.perf_counter()
+    times = {}
+    g = make_grid(topology.size, grid=grid, spacing=spacing)
+    ss, seed = _seed_of(rng)
+    nt = topology.n_tows
+    genus = np.asarray(topology.genus, dtype=np.int64)
+    Oz = np.asarray(topology.Oz, dtype=np.int8)
+    Orho = np.asarray(topology.Orho, dtype=np.int8)
+    stats: dict = {"tows": nt, "grid": (g.nx, g.ny), "procedure": procedure}
+
+    def report(stage, t):
+        times[stage] = time.perf_counter() - t
+        if callback is not None:
+            callback(stage, (STAGES.index(stage) + 1) / len(STAGES))
+
+    if nt == 0:
+        raise GeneratorError("the topology has no tows inside the specimen")
+    # 1. trial tows
+    t = time.perf_counter()
+    sec, info = trial_sections(topology, g, ss, procedure=procedure)
+    stats.update(info)
+    report("trial", t)
+    # 2. discretisation
+    t = time.perf_counter()
+    rec = discretize(sec, g, nt)
+    trial = Occupancy(rec.tow.copy(), rec.i.copy(), rec.j.copy(), rec.zlo.copy(), rec.zhi.copy()) \
+        if keep_trial else None
+    stats["trial_records"] = len(rec.tow)
+    report("discretize", t)
+    # 3. rho-ordering: edge retreat + dilation
+    t = time.perf_counter()
+    rec, abut, info = edge_retreat(rec, genus, Orho)
+    stats.update(info)
+    report("edge_retreat", t)
+    # 4. z-ordering
+    t = time.perf_counter()
+    key = rec.i.astype(np.int64) * g.ny + rec.j
+    mid_before = 0.5 * (rec.zlo + rec.zhi)
+    rec.zlo, rec.zhi, info = zorder(rec.zlo, rec.zhi, rec.tow, key, Oz, genus)
+    stats.update(info)
+    report("zorder", t)
+    # 5. smoothing of the corrections along the fibres (constrained)
+    t = time.perf_counter()
+    info = smooth_corrections(rec, mid_before, key, topology, g)
+    stats.update(info)
+    report("smoothing", t)
+    # 6. verification and contacts
+    t = time.perf_counter()
+    chk = check_occupancy(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi, Oz, genus, g.ny)
+    if chk["overlaps"]:
+        raise GeneratorError(f"internal error: {chk['overlaps']} interpenetrating record pairs remain "
+                             "after the corrections")
+    stats["order_errors"] = chk["order_errors"]
+    occ = Occupancy(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi).sorted()
+    # abutments still present (both tows keep the point)
+    if len(abut):
+        akey = abut[:, 2].astype(np.int64) * g.ny + abut[:, 3]
+        okey = occ.tow.astype(np.int64) * (g.nx * g.ny) + occ.i.astype(np.int64) * g.ny + occ.j
+        ka = abut[:, 0].astype(np.int64) * (g.nx * g.ny) + akey
+        kb = abut[:, 1].astype(np.int64) * (g.nx * g.ny) + akey
+        valid = np.isin(ka, okey) & np.isin(kb, okey)
+        ab = np.unique(abut[valid], axis=0)
+        ab = np.column_stack([ab, np.full(len(ab), CONTACT_ABUTMENT)]).astype(np.int32)
+    else:
+        ab = np.zeros((0, 5), np.int32)
+    cz = _contacts(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi, g.ny)
+    contacts = np.concatenate([ab, cz]) if len(cz) else ab
+    if len(contacts):
+        contacts = contacts[np.lexsort((contacts[:, 4], contacts[:, 3], contacts[:, 2], contacts[:, 1],
+                                        contacts[:, 0]))]
+    report("verify", t)
+    npts = len(np.unique(occ.i.astype(np.int64) * g.ny + occ.j))
+    stats.update({
+        "records": len(occ), "occupied_points": int(npts), "contacts": int(len(contacts)),
+        "abutments": int(len(ab)),
+        "corrections": int(stats.get("edge_retreat_rows", 0) + stats.get("zorder_points", 0)),
+        "times": times, "time_s": time.perf_counter() - t0,
+    })
+    return Specimen(topology=topology, x=g.x, y=g.y, occ=occ, trial=trial, contacts=contacts, seed=seed,
+                    procedure=procedure, stats=stats)

@@ -1,0 +1,179 @@
+"""Step 4: z-ordering at multiply occupied grid points (Sections 3.3(c), 3.4(b)).
+
+Records are grouped by grid point with one ``lexsort``; points with the same number k
+of cohabiting tows are processed together as (P, k) arrays and (P, k, k) pair matrices
+(k is small: 2-10), so there is no Python loop over grid points and the cost grows
+with the number of occupied points, not with tows^2.
+
+At each point (all steps vectorised over the points of a batch):
+
+1. Error pairs (a, b): intervals overlapping by more than ``TOL`` (any two tows), or
+   O^(z)[a, b] = +1 (a must be above b) while a's bottom is below b's top (Eq. 6).
+2. Subsets: the connected components of the error graph, accumulated over iterations
+   (a component matrix M, closed transitively by repeated boolean matrix products) —
+   step (iv): subsets that come to overlap after re-stacking merge and are redone.
+3. Order in a subset: a above b if O^(z)[a, b] = +1; for a same-genus pair, if some
+   member c of the subset has a > c > b by O^(z) (or b > c > a), else their current
+   order (by mid-point) is kept (the indeterminate case).  The position of a is the
+   number of subset members below it (ties from conflicting rules broken by current
+   order).
+4. Re-stack the subset as contiguous intervals, bottom to top in that order, each with
+   its length unchanged, the block's centre of mass
+   ``sum(zhi^2 - zlo^2) / (2 sum(zhi - zlo))`` unchanged.
+
+The batch loops until no error is left (or a cap of k + 4 rounds; remaining errors,
+which need a cyclic O^(z) among cohabiting tows, are counted and reported).
+
+Notes
+-----
+O(sum over points of k^3) with k the local number of tows; one sort of all records.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["zorder", "group_points", "pair_errors", "TOL"]
+
+TOL = 1e-12
+
+
+def group_points(key: np.ndarray, sort_by: np.ndarray):
+    """Sort records by (key, sort_by); return the order, group starts and sizes."""
+    order = np.lexsort((sort_by, key))
+    ks = key[order]
+    R = len(ks)
+    if R == 0:
+        e = np.zeros(0, np.int64)
+        return order, e, e
+    brk = np.empty(R, bool)
+    brk[0] = True
+    np.not_equal(ks[1:], ks[:-1], out=brk[1:])
+    starts = np.flatnonzero(brk)
+    sizes = np.diff(np.append(starts, R))
+    return order, starts, sizes
+
+
+def pair_errors(lo: np.ndarray, hi: np.ndarray, O: np.ndarray) -> np.ndarray:
+    """(P, k, k) error matrix: overlap, or violation of O^(z) (Eq. 6)."""
+    lo_a, lo_b = lo[:, :, None], lo[:, None, :]
+    hi_a, hi_b = hi[:, :, None], hi[:, None, :]
+    ov = (np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b)) > TOL
+    viol = (O == 1) & (lo_a < hi_b - TOL)
+    E = ov | viol | viol.transpose(0, 2, 1)
+    k = lo.shape[1]
+    E[:, np.arange(k), np.arange(k)] = False
+    return E
+
+
+def _closure(M: np.ndarray) -> np.ndarray:
+    k = M.shape[1]
+    steps = max(1, int(np.ceil(np.log2(max(k, 2)))))
+    for _ in range(steps):
+        Mf = M.astype(np.float32)
+        M = np.matmul(Mf, Mf) > 0
+    return M
+
+
+def _restack(lo, hi, O, G, M):
+    """Re-stack each nontrivial component of every point (arrays (P, k) / (P, k, k))."""
+    P, k = lo.shape
+    mid = 0.5 * (lo + hi)
+    up = O == 1
+    upM = (up & M).astype(np.float32)
+    ind = np.matmul(upM, upM) > 0  # a > c > b with c in the component
+    same = G[:, :, None] == G[:, None, :]
+    indT = ind.transpose(0, 2, 1)
+    det_above = np.where(same, ind & ~indT, up)
+    det_below = np.where(same, indT & ~ind, O == -1)
+    ar = np.arange(k)
+    cur_above = (mid[:, :, None] > mid[:, None, :]) | ((mid[:, :, None] == mid[:, None, :])
+                                                       & (ar[:, None] > ar[None, :]))
+    above = det_above | (~det_above & ~det_below & cur_above)
+    rank = (M & above).sum(axis=2)
+    label = np.argmax(M, axis=2)
+    csize = M.sum(axis=2)
+    pid = np.repeat(np.arange(P), k)
+    o = np.lexsort((mid.ravel(), rank.ravel(), label.ravel(), pid))
+    lo_s, hi_s = lo.ravel()[o], hi.ravel()[o]
+    lab_s, pid_s = label.ravel()[o], pid[o]
+    ln = hi_s - lo_s
+    n = len(o)
+    brk = np.empty(n, bool)
+    brk[0] = True
+    brk[1:] = (lab_s[1:] != lab_s[:-1]) | (pid_s[1:] != pid_s[:-1])
+    bstart = np.flatnonzero(brk)
+    bid = np.cumsum(brk) - 1
+    L = np.add.reduceat(ln, bstart)
+    m1 = np.add.reduceat(0.5 * (hi_s * hi_s - lo_s * lo_s), bstart)
+    mm = np.add.reduceat(0.5 * (hi_s + lo_s), bstart) / np.diff(np.append(bstart, n))
+    centre = np.where(L > 0, m1 / np.where(L > 0, L, 1.0), mm)
+    base = centre - 0.5 * L
+    cs = np.cumsum(ln)
+    cs_ex = np.concatenate([[0.0], cs[:-1]])
+    off = cs_ex[bstart][bid]
+    new_lo = base[bid] + (cs_ex - off)
+    new_hi = base[bid] + (cs - off)
+    move = csize.ravel()[o] > 1
+    lo_f, hi_f = lo.ravel().copy(), hi.ravel().copy()
+    lo_f[o[move]] = new_lo[move]
+    hi_f[o[move]] = new_hi[move]
+    return lo_f.reshape(P, k), hi_f.reshape(P, k)
+
+
+def zorder(zlo: np.ndarray, zhi: np.ndarray, tow: np.ndarray, key: np.ndarray, Oz: np.ndarray,
+           genus: np.ndarray):
+    """Correct z-ordering errors at every multiply occupied grid point.
+
+    Parameters
+    ----------
+    zlo, zhi : ndarray (R,)
+        Intervals of all records (modified copies are returned).
+    tow : ndarray (R,)
+    key : ndarray (R,) of int64
+        Grid point id of each record (``i * Ny + j``).
+    Oz : ndarray (N_t, N_t)
+    genus : ndarray (N_t,)
+
+    Returns
+    -------
+    zlo, zhi, info
+        Corrected intervals and counters (points with errors, records moved, rounds,
+        unresolved points).
+    """
+    zlo = zlo.copy()
+    zhi = zhi.copy()
+    info = {"zorder_points": 0, "zorder_records_moved": 0, "zorder_rounds": 0, "zorder_unresolved": 0}
+    order, starts, sizes = group_points(key, 0.5 * (zlo + zhi))
+    for k in np.unique(sizes[sizes >= 2]):
+        k = int(k)
+        I = order[starts[sizes == k][:, None] + np.arange(k)]
+        T = tow[I]
+        G = genus[T]
+        O = Oz[T[:, :, None], T[:, None, :]]
+        lo, hi = zlo[I], zhi[I]
+        lo0, hi0 = lo.copy(), hi.copy()
+        M = np.broadcast_to(np.eye(k, dtype=bool), (len(I), k, k)).copy()
+        act = np.arange(len(I))
+        first = True
+        for rnd in range(k + 4):
+            E = pair_errors(lo[act], hi[act], O[act])
+            bad = E.any(axis=(1, 2))
+            if first:
+                info["zorder_points"] += int(bad.sum())
+                first = False
+            act = act[bad]
+            if len(act) == 0:
+                break
+            info["zorder_rounds"] = max(info["zorder_rounds"], rnd + 1)
+            Ma = _closure(M[act] | E[bad])
+            M[act] = Ma
+            lo[act], hi[act] = _restack(lo[act], hi[act], O[act], G[act], Ma)
+        else:
+            E = pair_errors(lo[act], hi[act], O[act])
+            info["zorder_unresolved"] += int(E.any(axis=(1, 2)).sum())
+        moved = (lo != lo0) | (hi != hi0)
+        info["zorder_records_moved"] += int(moved.sum())
+        zlo[I] = lo
+        zhi[I] = hi
+    return zlo, zhi, info
