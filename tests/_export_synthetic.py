@@ -102,3 +102,34 @@ def synthetic_specimen(n: int = 41, wavy: bool = True, keep_trial: bool = True) 
         trial = Occupancy(tw.astype(np.int32), ti_.astype(np.int32), tj_.astype(np.int32), tl, th).sorted()
     return Specimen(topology=topo, x=x, y=y, occ=occ, trial=trial, contacts=contacts, seed=0,
                     procedure="markov")
+
+
+def bias_specimen(n: int = 41, angle: float = 30.0, half_width: float = 0.6, height: float = 0.1) -> Specimen:
+    """One straight bias tow at ``angle`` degrees through the centre of [0, 4]^2 (gives wedges).
+
+    Its centroid path is the line through (2, 2) at ``angle`` with z = 0.02 x
+    (a known fibre direction); sections are elliptical across the tow.
+    """
+    arch = Architecture(name="bias", cell=(4.0, 4.0), thickness=0.2, genera=[_genus("bias", angle)])
+    a = np.radians(angle)
+    d = np.array([np.cos(a), np.sin(a)])
+    nrm = np.array([-np.sin(a), np.cos(a)])
+    topo = Topology(
+        architecture=arch, cells=(1.0, 1.0), size=(4.0, 4.0), tow_names=np.array(["bias1"]),
+        genus=np.array([0], np.int32), genus_names=np.array(["bias"]), tow_index=np.array([0]),
+        tow_axis=np.array([0 if abs(d[0]) >= abs(d[1]) else 1], np.int8), tow_direction=d[None, :],
+        tow_normal=nrm[None, :], tow_offset=np.array([nrm @ [2.0, 2.0]]), tow_phase=np.zeros(1),
+        Oz=np.zeros((1, 1), np.int8), Orho=np.zeros((1, 1), np.int8),
+        crossings=np.zeros((0, 2), np.int32), crossing_xy=np.zeros((0, 2)))
+    x = np.linspace(0.0, 4.0, n)
+    y = np.linspace(0.0, 4.0, n)
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    r = np.abs((X - 2.0) * nrm[0] + (Y - 2.0) * nrm[1])
+    dx = x[1] - x[0]
+    occ = r <= half_width
+    t = height * np.sqrt(np.clip(1.0 - (r / (half_width + dx)) ** 2, 0.0, None))
+    zc = 0.02 * X
+    ii, jj = np.nonzero(occ)
+    o = Occupancy(np.zeros(len(ii), np.int32), ii.astype(np.int32), jj.astype(np.int32),
+                  (zc - t / 2)[ii, jj], (zc + t / 2)[ii, jj]).sorted()
+    return Specimen(topology=topo, x=x, y=y, occ=o, seed=0)

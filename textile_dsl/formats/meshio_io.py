@@ -20,7 +20,7 @@ from .._util import atomic_path
 from ..errors import FormatError, OptionError
 from ..mesh import TowMesh, build_mesh
 
-__all__ = ["write_vtu", "write_msh", "mesh_of"]
+__all__ = ["write_vtu", "write_msh", "read_msh", "mesh_of"]
 
 _MESH_OPTIONS = ("min_thickness", "smooth_edges", "smooth_passes", "fibre_window", "occupancy")
 
@@ -121,3 +121,27 @@ def write_msh(path: str | os.PathLike, specimen, *, binary: bool = False, **opti
                     np.savetxt(fh, np.column_stack([tags, data]), fmt=fmt)
                     fh.write("$EndElementData\n")
     return mesh
+
+
+def read_msh(path: str | os.PathLike):
+    """Read a Gmsh 2.2 file with meshio, working around meshio 5.3's ``$ElementData`` split.
+
+    meshio 5.3.5's Gmsh 2.2 reader splits element data at the wrong offsets
+    when a mesh has several element blocks (hexahedra and wedges): it uses the
+    length of the ``(type, data)`` tuples instead of the blocks' sizes.  This
+    reader applies the corrected split and is otherwise ``meshio.read``.
+    """
+    import meshio
+    from meshio.gmsh import _gmsh22
+
+    def _fixed(cells, raw):
+        sizes = [len(c[1]) if isinstance(c, tuple) else len(c) for c in cells]
+        cs = np.cumsum(sizes)[:-1]
+        return {name: np.split(d, cs) for name, d in raw.items()}
+
+    orig = _gmsh22.cell_data_from_raw
+    _gmsh22.cell_data_from_raw = _fixed
+    try:
+        return meshio.read(path, file_format="gmsh")
+    finally:
+        _gmsh22.cell_data_from_raw = orig

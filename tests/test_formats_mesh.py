@@ -1,0 +1,144 @@
+"""VTU / Gmsh 2.2 / Abaqus .inp writers: meshio round trips, sets, orientations, atomic writes."""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _export_synthetic import bias_specimen, synthetic_specimen  # noqa: E402
+
+from textile_dsl.errors import FormatError, OptionError  # noqa: E402
+from textile_dsl.formats.abaqus import write_inp  # noqa: E402
+from textile_dsl.formats.meshio_io import read_msh, write_msh, write_vtu  # noqa: E402
+from textile_dsl.formats.registry import write_specimen  # noqa: E402
+from textile_dsl.mesh import _hex_corner_detj, _wedge_corner_detj, build_mesh  # noqa: E402
+from textile_dsl.specimen import Occupancy, Specimen  # noqa: E402
+
+
+def _blocks(r):
+    return {c.type: c.data for c in r.cells}
+
+
+@pytest.fixture(scope="module")
+def specimens():
+    return {"synthetic": synthetic_specimen(), "bias": bias_specimen()}
+
+
+@pytest.mark.parametrize("name", ["synthetic", "bias"])
+@pytest.mark.parametrize("suffix", [".vtu", ".msh"])
+def test_meshio_round_trip(tmp_path, specimens, name, suffix):
+    spec = specimens[name]
+    out = tmp_path / f"s{suffix}"
+    m = (write_vtu if suffix == ".vtu" else write_msh)(out, spec)
+    # read_msh = meshio.read plus a fix for meshio 5.3's multi-block $ElementData split
+    r = meshio.read(out) if suffix == ".vtu" else read_msh(out)
+    np.testing.assert_allclose(r.points, m.points, rtol=1e-12 if suffix == ".vtu" else 1e-8, atol=1e-12)
+    b = _blocks(r)
+    np.testing.assert_array_equal(b["hexahedron"], m.hexahedra)
+    if m.n_wedge:
+        np.testing.assert_array_equal(b["wedge"], m.wedges)
+        # wedge orientation survives the format's own node order (meshio <-> VTK permutation)
+        assert np.all(_wedge_corner_detj(r.points[b["wedge"]]) > 0)
+    assert np.all(_hex_corner_detj(r.points[b["hexahedron"]]) > 0)
+    tow = np.concatenate(r.cell_data["tow_id"])
+    gen = np.concatenate(r.cell_data["genus"])
+    fib = np.concatenate(r.cell_data["fibre_dir"])
+    np.testing.assert_array_equal(tow.astype(int), m.elem_tow)
+    np.testing.assert_array_equal(gen.astype(int), m.elem_genus)
+    np.testing.assert_allclose(fib, m.elem_fibre, atol=1e-8)
+    if suffix == ".msh":
+        np.testing.assert_array_equal(np.concatenate(r.cell_data["gmsh:physical"]), m.elem_tow + 1)
+        assert set(r.field_data) == set(m.tow_names)
+    else:
+        flags = r.point_data["contact_z"]
+        expect = np.zeros(len(m.points), int)
+        for k, nodes in m.node_sets.items():
+            if k.startswith("ZC_"):
+                expect[nodes] = 1
+        np.testing.assert_array_equal(flags, expect)
+
+
+def test_inp_round_trip_sets_and_orientations(tmp_path, specimens):
+    spec = specimens["synthetic"]
+    out = tmp_path / "s.inp"
+    m = write_inp(out, spec)
+    r = meshio.read(out)
+    np.testing.assert_allclose(r.points, m.points, rtol=1e-8, atol=1e-10)
+    np.testing.assert_array_equal(_blocks(r)["hexahedron"], m.hexahedra)
+    # one element set per tow and per genus, with exactly that tow's / genus' elements
+    for t, name in enumerate(m.tow_names):
+        got = np.sort(np.concatenate(r.cell_sets[f"TOW_{name}"]))
+        np.testing.assert_array_equal(got, np.flatnonzero(m.elem_tow == t))
+    for g, name in enumerate(m.genus_names):
+        got = np.sort(np.concatenate(r.cell_sets[f"GENUS_{name}"]))
+        np.testing.assert_array_equal(got, np.flatnonzero(m.elem_genus == g))
+    # contact node sets
+    for k, nodes in m.node_sets.items():
+        np.testing.assert_array_equal(np.sort(r.point_sets[k]), np.sort(nodes))
+    text = out.read_text()
+    # orientations: a distribution with a default line + one line per element, fibre = local 1 axis
+    blk = text.split("*Distribution, name=ORI_TOWS_DIST")[1].split("*Orientation")[0].strip().splitlines()[1:]
+    assert blk[0].startswith(",")
+    rows = np.array([[float(v) for v in ln.split(",")] for ln in blk[1:]])
+    assert len(rows) == m.n_elements
+    np.testing.assert_array_equal(rows[:, 0], np.arange(1, m.n_elements + 1))
+    np.testing.assert_allclose(rows[:, 1:4], m.elem_fibre, atol=1e-6)
+    assert np.all(np.abs(np.einsum("ij,ij->i", rows[:, 1:4], rows[:, 4:7])) < 1e-6)  # b perpendicular to a
+    assert "*Orientation, name=ORI_TOWS, system=RECTANGULAR, definition=COORDINATES" in text
+    secs = re.findall(r"\*Solid Section, elset=GENUS_(\w+), material=MAT_(\w+), orientation=ORI_TOWS", text)
+    assert sorted(s[0] for s in secs) == sorted(m.genus_names)
+    assert len(re.findall(r"^\*Material, name=MAT_", text, flags=re.M)) == len(m.genus_names)
+    # contact surfaces with Abaqus face labels
+    for k, faces in m.face_sets.items():
+        body = text.split(f"*Surface, type=ELEMENT, name={k}\n")[1].split("*")[0].strip().splitlines()
+        assert len(body) == len(faces)
+        assert body[0] == f"{faces[0, 0] + 1}, S{faces[0, 1]}"
+
+
+def test_inp_element_types_and_wedges(tmp_path, specimens):
+    out = tmp_path / "b.inp"
+    m = write_inp(out, specimens["bias"], hex_type="C3D8R")
+    text = out.read_text()
+    assert "*Element, type=C3D8R" in text and "*Element, type=C3D6" in text
+    r = meshio.read(out)
+    b = _blocks(r)
+    np.testing.assert_array_equal(b["wedge"], m.wedges)
+    assert np.all(_wedge_corner_detj(r.points[b["wedge"]]) > 0)
+    with pytest.raises(OptionError):
+        write_inp(tmp_path / "c.inp", specimens["bias"], hex_type="C3D20")
+
+
+def test_registry_and_atomic_replace(tmp_path, specimens):
+    spec = specimens["synthetic"]
+    for suf in (".vtu", ".msh", ".inp"):
+        p = tmp_path / f"x{suf}"
+        write_specimen(p, spec)
+        assert p.stat().st_size > 0
+    with pytest.raises(OptionError):
+        write_specimen(tmp_path / "x.stl", spec)
+    # a failing write leaves the previous file untouched and no temporary behind
+    p = tmp_path / "x.vtu"
+    before = p.read_bytes()
+    empty = Specimen(spec.topology, spec.x, spec.y,
+                     Occupancy(*(np.zeros(0, d) for d in (np.int32,) * 3 + (float,) * 2)))
+    for fn in (write_vtu, write_msh, write_inp):
+        with pytest.raises(FormatError):
+            fn(tmp_path / f"x{ {write_vtu: '.vtu', write_msh: '.msh', write_inp: '.inp'}[fn] }", empty)
+    assert p.read_bytes() == before
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["x.inp", "x.msh", "x.vtu"]
+    with pytest.raises(OptionError):
+        write_vtu(tmp_path / "y.vtu", spec, no_such_option=1)
+
+
+def test_writers_accept_a_prebuilt_mesh(tmp_path, specimens):
+    m = build_mesh(specimens["bias"], smooth_edges=True)
+    m2 = write_vtu(tmp_path / "m.vtu", m)
+    assert m2 is m
+    r = meshio.read(tmp_path / "m.vtu")
+    np.testing.assert_allclose(r.points, m.points)

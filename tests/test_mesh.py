@@ -1,0 +1,213 @@
+"""Solid tow meshes (textile_dsl.mesh): elements, Jacobians, volumes, fibre directions, contacts, step 7."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _export_synthetic import bias_specimen, synthetic_specimen  # noqa: E402
+
+from textile_dsl.errors import FormatError, OptionError  # noqa: E402
+from textile_dsl.mesh import _interp_element, build_mesh  # noqa: E402
+from textile_dsl.specimen import Occupancy, Specimen  # noqa: E402
+
+
+def point_volumes(spec):
+    dx, dy = spec.spacing
+    return np.bincount(spec.occ.tow, weights=(spec.occ.zhi - spec.occ.zlo) * dx * dy,
+                       minlength=spec.topology.n_tows)
+
+
+def test_elements_and_positive_jacobians():
+    for spec in (synthetic_specimen(), bias_specimen(), bias_specimen(angle=60.0)):
+        m = build_mesh(spec)
+        assert m.n_hex > 0
+        assert m.hexahedra.shape[1] == 8 and m.wedges.shape[1] == 6
+        assert np.all(m.min_jacobian() > 0)
+        assert np.all(m.element_volumes() > 0)
+        # nodes are never shared between tows
+        assert np.all(m.node_tow[m.hexahedra] == m.elem_tow[:m.n_hex, None])
+        assert np.all(m.node_tow[m.wedges] == m.elem_tow[m.n_hex:, None])
+    # the bias tow's edge cuts grid cells: wedges exist
+    assert build_mesh(bias_specimen()).n_wedge > 0
+
+
+def test_each_tow_is_one_connected_body():
+    """Elements of a tow sharing nodes form one connected graph (no gaps, no stray pieces)."""
+    for spec in (synthetic_specimen(), bias_specimen()):
+        m = build_mesh(spec)
+        conn = [(m.hexahedra, m.elem_tow[:m.n_hex], 0), (m.wedges, m.elem_tow[m.n_hex:], m.n_hex)]
+        for t in range(len(m.tow_names)):
+            g = nx.Graph()
+            for c, tows, off in conn:
+                for e in np.flatnonzero(tows == t):
+                    g.add_edges_from((("e", int(off + e)), ("n", int(n))) for n in c[e])
+            assert g.number_of_nodes() > 0
+            assert nx.number_connected_components(g) == 1
+
+
+def test_volume_identity_and_edge_deficit():
+    """Mesh volume = trapezoid rule sum w_p t_p dx dy exactly; the point sum exceeds it by the edge term."""
+    spec = synthetic_specimen()
+    m = build_mesh(spec)
+    vm = m.tow_volumes()
+    dx, dy = spec.spacing
+    occ, w = m.nodal_weights()
+    assert np.all((w > 0) & (w <= 1 + 1e-12))
+    wsum = np.bincount(occ.tow, weights=w * (occ.zhi - occ.zlo) * dx * dy)
+    np.testing.assert_allclose(vm, wsum, rtol=1e-10)
+    vp = point_volumes(spec)
+    edge = np.bincount(occ.tow, weights=(1 - w) * (occ.zhi - occ.zlo) * dx * dy)
+    np.testing.assert_allclose(vp - vm, edge, rtol=1e-10, atol=1e-15)
+    # interior points have w = 1; the deficit comes only from points with w < 1
+    assert np.mean(w == 1.0) > 0.8
+    rel = (vp - vm) / vp
+    assert np.all(rel > 0) and np.all(rel < 0.08)
+
+
+def test_edge_deficit_shrinks_with_refinement():
+    def deficit(n):
+        s = bias_specimen(n=n)
+        return (point_volumes(s) - build_mesh(s).tow_volumes())[0] / point_volumes(s)[0]
+
+    d1, d2 = deficit(41), deficit(81)
+    assert d2 < 0.7 * d1  # O(dx / tow width)
+
+
+def test_zero_thickness_points_are_left_out():
+    spec = synthetic_specimen()
+    occ = spec.occ
+    zhi = occ.zhi.copy()
+    squeeze = np.flatnonzero(occ.tow == 0)[::7]
+    zhi[squeeze] = occ.zlo[squeeze]
+    s2 = Specimen(spec.topology, spec.x, spec.y, Occupancy(occ.tow, occ.i, occ.j, occ.zlo, zhi),
+                  contacts=spec.contacts)
+    m = build_mesh(s2)
+    assert m.dropped_points == len(squeeze)
+    assert np.all(m.min_jacobian() > 0)
+
+
+def test_fibre_direction_follows_the_path():
+    # bias tow: in-plane angle and slope dz/dx = 0.02 along x
+    for angle in (30.0, 60.0):
+        m = build_mesh(bias_specimen(angle=angle))
+        f = m.elem_fibre
+        np.testing.assert_allclose(np.linalg.norm(f, axis=1), 1.0, atol=1e-12)
+        ang = np.degrees(np.arctan2(f[:, 1], f[:, 0]))
+        assert np.median(np.abs(ang - angle)) < 1.0
+        np.testing.assert_allclose(np.median(f[:, 2] / f[:, 0]), 0.02, rtol=0.05)
+    # wavy warp of the synthetic specimen: z slope of its centroid path
+    spec = synthetic_specimen()
+    m = build_mesh(spec)
+    sel = m.elem_tow == 0
+    xc = spec.x[m.elem_cell[sel, 0]] + 0.5 * spec.spacing[0]
+    slope = m.elem_fibre[sel, 2] / m.elem_fibre[sel, 0]
+    expected = 0.03 * np.pi / 4 * np.sin(np.pi * (xc - 2.0) / 2.0)
+    assert np.max(np.abs(slope - expected)) < 0.01
+    assert np.corrcoef(slope, expected)[0, 1] > 0.95
+
+
+def test_contact_sets():
+    spec = synthetic_specimen()
+    m = build_mesh(spec)
+    names = {p[0] for p in m.contact_pairs}
+    assert names == {"AB_warp1_warp2", "ZC_warp1_weft1"}
+    # abutment nodes all lie on the shared grid line y = 2.6, in both tows
+    ab = m.node_sets["AB_warp1_warp2"]
+    np.testing.assert_allclose(m.points[ab, 1], 2.6)
+    assert set(m.node_tow[ab]) == {0, 1}
+    # z-contact faces: bottom faces of warp1 (upper tow) and top faces of weft1 coincide
+    top = m.face_sets["ZC_warp1_weft1_ON_weft1"]
+    bot = m.face_sets["ZC_warp1_weft1_ON_warp1"]
+    assert np.all(top[:, 1] == 2) and np.all(bot[:, 1] == 1)
+    assert np.all(m.elem_tow[top[:, 0]] == 2) and np.all(m.elem_tow[bot[:, 0]] == 0)
+
+    def face_points(faces, upper_half):
+        nodes = m.hexahedra[faces[:, 0]][:, 4:] if upper_half else m.hexahedra[faces[:, 0]][:, :4]
+        p = m.points[nodes.ravel()]
+        return p[np.lexsort((p[:, 1], p[:, 0]))]
+
+    pt, pb = face_points(top, True), face_points(bot, False)
+    assert len(top) == len(bot) > 0
+    np.testing.assert_allclose(pt, pb, atol=1e-12)
+    # abutment faces are lateral faces (S3..S6) of both tows
+    for side in ("warp1", "warp2"):
+        f = m.face_sets[f"AB_warp1_warp2_ON_{side}"]
+        assert len(f) == len(spec.x) - 1 and np.all(f[:, 1] >= 3)
+
+
+def _perimeter(m):
+    from textile_dsl.mesh import _boundary_edges, _polygon_edge
+
+    bnd = _boundary_edges(m)
+    occ = m._occ
+    # xy of every kept point from the (possibly moved) bottom nodes
+    pos = np.zeros((len(occ), 2))
+    rows = m._corner_rows
+    hexr = rows[:m.n_hex]
+    pos[hexr.ravel()] = m.points[m.hexahedra[:, :4].ravel(), :2]
+    if m.n_wedge:
+        miss = m.elem_missing[m.n_hex:].astype(int)
+        tri = np.take_along_axis(rows[m.n_hex:], (miss[:, None] + np.array([1, 2, 3])) % 4, 1)
+        pos[tri.ravel()] = m.points[m.wedges[:, :3].ravel(), :2]
+    total = 0.0
+    for k in range(4):
+        ra, rb = _polygon_edge(m.elem_missing, rows, k)
+        sel = bnd[:, k]
+        total += np.linalg.norm(pos[ra[sel]] - pos[rb[sel]], axis=1).sum()
+    return total
+
+
+def test_step7_smoothing_stays_inside_and_shortens_edges():
+    spec = bias_specimen(angle=20.0)
+    m0 = build_mesh(spec)
+    m1 = build_mesh(spec, smooth_edges=True, smooth_passes=3)
+    assert m1.smoothed
+    assert np.all(m1.min_jacobian() > 0)
+    moved = np.flatnonzero(np.abs(m1.points - m0.points).max(axis=1) > 1e-12)
+    assert len(moved) > 0
+    # every moved node lies inside the unmodified tow: in one of its old cells, within its old z range
+    occ, cr = m0._occ, m0._corner_rows
+    x, y = spec.x, spec.y
+    p = m1.points[moved]
+    ci = np.clip(np.searchsorted(x, p[:, 0], side="right") - 1, 0, len(x) - 2)
+    cj = np.clip(np.searchsorted(y, p[:, 1], side="right") - 1, 0, len(y) - 2)
+    u = (p[:, 0] - x[ci]) / (x[ci + 1] - x[ci])
+    v = (p[:, 1] - y[cj]) / (y[cj + 1] - y[cj])
+    found = np.zeros(len(moved), bool)
+    for du, dv in ((0, 0), (-1, 0), (0, -1), (-1, -1)):
+        # a node on a cell edge may belong to the neighbouring cell's element
+        ii, jj = np.clip(ci + du, 0, len(x) - 2), np.clip(cj + dv, 0, len(y) - 2)
+        uu, vv = u - du, v - dv
+        key = ii * (len(y) - 1) + jj
+        ek = m0.elem_cell[:, 0].astype(np.int64) * (len(y) - 1) + m0.elem_cell[:, 1]
+        lookup = {int(k): n for n, k in enumerate(ek)}
+        el = np.array([lookup.get(int(k), -1) for k in key])
+        ok = (el >= 0) & (uu >= -1e-9) & (uu <= 1 + 1e-9) & (vv >= -1e-9) & (vv <= 1 + 1e-9)
+        if not ok.any():
+            continue
+        lo, hi, inside = _interp_element(m0.elem_missing[el[ok]], cr[el[ok]], occ.zlo, occ.zhi,
+                                         np.clip(uu[ok], 0, 1), np.clip(vv[ok], 0, 1))
+        zin = (p[ok, 2] >= lo - 1e-9) & (p[ok, 2] <= hi + 1e-9)
+        found[np.flatnonzero(ok)[inside & zin]] = True
+    assert found.all()
+    # smoothing removes steps: the footprint perimeter gets shorter, volume only shrinks a little
+    assert _perimeter(m1) < 0.97 * _perimeter(m0)
+    v0, v1 = m0.tow_volumes()[0], m1.tow_volumes()[0]
+    assert 0.9 * v0 < v1 <= v0
+
+
+def test_trial_occupancy_and_bad_input():
+    spec = synthetic_specimen()
+    mt = build_mesh(spec, occupancy=spec.trial)
+    assert mt.n_elements > 0
+    with pytest.raises(OptionError):
+        build_mesh(spec, min_thickness=-1.0)
+    bad = Specimen(spec.topology, spec.x[::-1].copy(), spec.y, spec.occ)
+    with pytest.raises(FormatError):
+        build_mesh(bad)

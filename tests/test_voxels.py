@@ -1,0 +1,104 @@
+"""Voxel label images: one label per voxel, volumes vs the mesh, .npy/.vti files."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _export_synthetic import bias_specimen, synthetic_specimen  # noqa: E402
+
+from textile_dsl.errors import LimitError, OptionError  # noqa: E402
+from textile_dsl.formats.registry import write_specimen  # noqa: E402
+from textile_dsl.formats.voxels import read_vti, voxelize, write_npy, write_vti  # noqa: E402
+from textile_dsl.mesh import build_mesh  # noqa: E402
+
+
+def test_labels_are_tows_or_matrix_and_genus_map_agrees():
+    spec = synthetic_specimen()
+    img = voxelize(spec, nx=80, ny=80, nz=40)
+    assert img.shape == (80, 80, 40)
+    assert img.labels.min() == 0 and img.labels.max() == spec.topology.n_tows
+    # genus image is the genus of the label, matrix 0
+    np.testing.assert_array_equal(img.genus, img.label_genus[img.labels] + 1)
+    assert img.conflicts == 0
+    assert 0 < img.volume_fraction() < 1
+    # each tow's voxels lie within its own xy footprint (grid points it occupies, +- one cell)
+    for t in range(spec.topology.n_tows):
+        ii, jj, _ = np.nonzero(img.labels == t + 1)
+        xs = img.origin[0] + (ii + 0.5) * img.spacing[0]
+        sel = spec.occ.tow == t
+        assert xs.min() >= spec.x[spec.occ.i[sel]].min() - 1e-9
+        assert xs.max() <= spec.x[spec.occ.i[sel]].max() + 1e-9
+
+
+def test_label_volume_matches_mesh_volume_at_fine_resolution():
+    for spec in (synthetic_specimen(), bias_specimen()):
+        vm = build_mesh(spec).tow_volumes()
+        coarse = voxelize(spec, nx=40, ny=40, nz=10).tow_volumes()
+        fine = voxelize(spec, nx=160, ny=160, dz=0.001).tow_volumes()
+        np.testing.assert_allclose(fine, vm, rtol=0.01)
+        # refinement brings the voxel volume closer to the mesh volume
+        assert np.abs(fine - vm).sum() < np.abs(coarse - vm).sum()
+
+
+def test_z_contacting_tows_never_share_a_voxel():
+    """warp1 rests on weft1 over a contact patch: no voxel is labelled twice (conflicts), none is lost."""
+    spec = synthetic_specimen()
+    img = voxelize(spec, nx=41, ny=41, dz=0.0025)
+    assert img.conflicts == 0
+    col = img.labels[20, 18]  # the crossing column (x = 2, y = 1.8)
+    assert set(np.unique(col)) >= {1, 3}
+    k1 = np.flatnonzero(col == 1)
+    k3 = np.flatnonzero(col == 3)
+    assert k3.max() < k1.min()  # weft below warp
+
+
+def test_npy_files_and_sidecar(tmp_path):
+    spec = synthetic_specimen()
+    p = tmp_path / "v.npy"
+    img = write_npy(p, spec, nx=50, ny=40, nz=12, fibre=True)
+    lab = np.load(p)
+    np.testing.assert_array_equal(lab, img.labels)
+    np.testing.assert_array_equal(np.load(tmp_path / "v_genus.npy"), img.genus)
+    fib = np.load(tmp_path / "v_fibre.npy")
+    assert fib.shape == (50, 40, 12, 3)
+    n = np.linalg.norm(fib, axis=-1)
+    np.testing.assert_allclose(n[lab > 0], 1.0, atol=1e-5)
+    assert np.all(n[lab == 0] == 0)
+    meta = json.loads((tmp_path / "v.json").read_text())
+    assert meta["shape"] == [50, 40, 12]
+    assert meta["labels"]["1"] == "warp1" and meta["labels"]["0"] == "matrix"
+    np.testing.assert_allclose(meta["spacing_mm"], img.spacing)
+
+
+def test_vti_round_trip(tmp_path):
+    spec = bias_specimen()
+    p = tmp_path / "v.vti"
+    img = write_vti(p, spec, nx=30, ny=20, nz=7, fibre=True)
+    d = read_vti(p)
+    assert d["shape"] == (30, 20, 7)
+    np.testing.assert_array_equal(d["tow_label"], img.labels)
+    np.testing.assert_array_equal(d["genus_label"], img.genus)
+    np.testing.assert_allclose(d["fibre_dir"], img.fibre)
+    np.testing.assert_allclose(d["origin"], img.origin)
+    np.testing.assert_allclose(d["spacing"], img.spacing, rtol=1e-8)
+    # registry picks the writer from the suffix
+    write_specimen(tmp_path / "w.vti", spec, nz=5)
+    assert read_vti(tmp_path / "w.vti")["shape"][2] == 5
+
+
+def test_bad_requests():
+    spec = synthetic_specimen()
+    with pytest.raises(LimitError):
+        voxelize(spec, nx=100000, ny=100000, nz=1000)
+    with pytest.raises(OptionError):
+        voxelize(spec, nz=0)
+    with pytest.raises(OptionError):
+        voxelize(spec, dz=-1.0)
+    with pytest.raises(OptionError):
+        voxelize(spec, smooth_edges=True)
