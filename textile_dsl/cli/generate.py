@@ -1,0 +1,100 @@
+"""``textile-dsl generate``: one corrected virtual specimen from a ``.tex`` file (issue 3).
+
+Example::
+
+    textile-dsl generate angle_interlock --cells 1x1 --grid 120x60 --seed 7 -o specimen.npz
+
+Several ``-o`` may be given; the format of each is chosen by its suffix
+(:func:`textile_dsl.formats.registry.write_specimen`).  A one-line summary goes to
+stdout; a progress bar goes to stderr only when stderr is a terminal.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from ..errors import OptionError
+from .common import add_specimen_size_args, parse_pair, resolve_architecture, specimen_size_from_args
+
+__all__ = ["register", "handler"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "generate", help="generate one virtual specimen",
+        description="Generate one corrected virtual specimen (trial tows, edge retreat, z-ordering, "
+                    "smoothing) and write it.")
+    p.add_argument("file", metavar="FILE", help="architecture .tex file or bundled name (e.g. angle_interlock)")
+    add_specimen_size_args(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--grid", metavar="NXxNY", default=None, help="grid points (default: 0.1 mm spacing)")
+    g.add_argument("--spacing", metavar="MM", default=None, help="grid spacing in mm (default 0.1)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (same seed, same specimen bytes)")
+    p.add_argument("--procedure", choices=("markov", "smoothed", "cross-correlated"), default="markov",
+                   help="how trial deviations are made (default markov)")
+    p.add_argument("--keep-trial", action="store_true", help="also store the uncorrected trial tows (trial_*)")
+    p.add_argument("-o", "--output", action="append", default=None, metavar="PATH",
+                   help="output file; format from the suffix (.npz .vtu .msh .inp .vti .npy); repeatable")
+    p.set_defaults(func=handler)
+
+
+def _spacing(text):
+    try:
+        h = float(text)
+    except ValueError:
+        raise OptionError(f"--spacing must be a number of mm, not {text!r}") from None
+    if not h > 0:
+        raise OptionError(f"--spacing must be positive, not {text!r}")
+    return h
+
+
+def handler(args) -> int:
+    from ..api import load
+    from ..formats.registry import write_specimen, supported_suffixes
+    from ..generator import generate
+
+    outputs = args.output or []
+    if not outputs:
+        raise OptionError("no output: give at least one -o PATH (e.g. -o specimen.npz)")
+    from pathlib import Path
+
+    for o in outputs:  # fail before generating anything
+        if Path(o).suffix.lower() not in supported_suffixes():
+            raise OptionError(f"cannot write {o!r}: unknown output suffix; use one of "
+                              f"{', '.join(supported_suffixes())}")
+    if args.seed is not None and args.seed < 0:
+        raise OptionError(f"--seed must be a non-negative integer, not {args.seed}")
+    kw = {}
+    if args.grid:
+        kw["grid"] = parse_pair(args.grid, "--grid", integer=True)
+    elif args.spacing is not None:
+        kw["spacing"] = _spacing(args.spacing)
+    t0 = time.perf_counter()
+    arch = load(resolve_architecture(args.file))
+    topo = arch.compile(**specimen_size_from_args(args))
+    bar = None
+    callback = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=100, desc="generate", file=sys.stderr, leave=False, unit="%")
+
+        def callback(stage, fraction):
+            bar.set_postfix_str(stage)
+            bar.update(int(round(100 * fraction)) - bar.n)
+    try:
+        spec = generate(topo, rng=args.seed, procedure=args.procedure, keep_trial=args.keep_trial,
+                        callback=callback, **kw)
+    finally:
+        if bar is not None:
+            bar.close()
+    for o in outputs:
+        write_specimen(o, spec)
+    st = spec.stats
+    nx, ny = st["grid"]
+    print(f"{arch.name}: {st['tows']} tows, {st['occupied_points']} occupied points "
+          f"({st['records']} records) on {nx}x{ny}, corrections: {st['edge_retreat_rows']} edge-retreat rows, "
+          f"{st['zorder_points']} z-ordering points, {st['smoothing_points_restored']} smoothing restores; "
+          f"{time.perf_counter() - t0:.2f} s -> {', '.join(outputs)}")
+    return 0
