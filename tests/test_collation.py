@@ -46,7 +46,7 @@ def synthetic_stats(topo, n_spec, L, ds, sigma, zeta, rng, variable="z"):
     spec = np.repeat(np.arange(n_spec), nt * L)
     tow = np.tile(np.repeat(np.arange(nt), L), n_spec)
     line = np.tile(np.arange(L), n_spec * nt)
-    s = line * ds
+    s = (line + 0.5) * ds  # cell-centred grid, as the generator's
     s_local = s - topo.tow_phase[tow]
     g = topo.architecture.genera[0]
     vals = {v: g.profile(v)(s_local) for v in VARIABLES}
@@ -150,6 +150,16 @@ def test_jackknife_error_matches_replicate_scatter():
         zse.append(g.zeta_se["z"])
     assert 0.5 < np.mean(se) / np.std(sig, ddof=1) < 2.0
     assert 0.5 < np.mean(zse) / np.std(zet, ddof=1) < 2.0
+
+
+def test_cell_centred_samples_with_rounding_fall_on_points():
+    """Half-step sample positions and phases like 2.0 - 0.1*k (inexact floats): zero noise -> zero sigma."""
+    topo = topology(4, phases=[0.0, 1.7, 3.3, 4.9])
+    st = synthetic_stats(topo, 3, 120, 0.1, 0.0, 1.0, np.random.default_rng(0))
+    g = collate(st, topo)["g"]
+    assert g.sigma["z"] < 1e-12
+    assert np.max(np.abs(g.curves["z"] - g.input_curves["z"])) < 1e-12
+    assert np.allclose(np.mod(g.phi / 0.1, 1.0), 0.5, atol=1e-6)
 
 
 def test_clipped_sections_excluded_and_bad_variable():

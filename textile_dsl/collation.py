@@ -2,8 +2,10 @@
 
 Every section of every tow of a genus is mapped onto the genus' *reference
 period*: its profile argument ``s_local = p . d - tow_phase`` (mm) taken modulo
-the genus period ``P`` and binned onto ``N_phi`` points ``phi_k = k P / N_phi``
-(nearest point).  By default ``N_phi = round(P / ds)`` with ``ds`` the along-tow
+the genus period ``P`` and binned onto ``N_phi`` points ``phi_k = (k + o) P / N_phi``
+(nearest point), shifted by the circular mean of the sections' fractional
+positions so that the points sit on the samples (a cell-centred grid puts them
+at half steps).  By default ``N_phi = round(P / ds)`` with ``ds`` the along-tow
 grid step, so for grid-aligned phases every section falls exactly on a point.
 
 * Systematic curve ``<v>_k``: mean of the variable over all sections (all tows
@@ -323,8 +325,13 @@ def collate(stats: SectionStats, topology, variables=VARIABLES, n_phi: int | dic
         ds = float(np.median(stats.ds[sel]))
         nphi = n_phi.get(gname) if isinstance(n_phi, dict) else n_phi
         nphi = int(nphi) if nphi else max(1, int(round(P / ds)))
-        phi = np.arange(nphi) * P / nphi
         u = np.mod(stats.s_local[sel], P) / P * nphi
+        # align the points with the samples (cell-centred grids put them at half steps): circular mean
+        # of the fractional positions, so grid-aligned sections fall exactly on a point
+        ang = 2 * np.pi * np.mod(u, 1.0)
+        origin = float(np.mod(np.arctan2(np.sin(ang).mean(), np.cos(ang).mean()) / (2 * np.pi), 1.0))
+        u = np.mod(u - origin, nphi)
+        phi = (np.arange(nphi) + origin) * P / nphi
         b = np.floor(u + 0.5).astype(np.int64) % nphi
         counts = np.bincount(b, minlength=nphi)
         row, col, row_spec = _series(stats, sel)

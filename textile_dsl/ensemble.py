@@ -104,7 +104,7 @@ def _one(topology, grid, spacing, procedure, k, ss, keep_trial, save_path):
     from .generator import generate
 
     try:
-        spec = generate(topology, grid=grid, spacing=spacing, rng=np.random.default_rng(ss),
+        spec = generate(topology, grid=grid, spacing=spacing, rng=ss,
                         procedure=procedure, keep_trial=keep_trial)
     except TextileError as exc:
         raise GeneratorError(f"specimen {k}: {exc}") from None
