@@ -151,6 +151,7 @@ class _Checker:
                     self.units.set(u.text)
 
         cell = thickness = None
+        self.cell = None
         genus_nodes: list[ast.GenusNode] = []
         crossing_nodes: list[ast.CrossingNode] = []
         correlation_nodes: list[ast.CorrelationNode] = []
@@ -181,6 +182,7 @@ class _Checker:
             self.error(f"textile '{tree.name.text}' has no genus", tree.name.span,
                        "add at least one 'genus NAME { direction x; tows 2; ... }'")
 
+        self.cell = cell
         # genera
         declared: dict[str, ast.GenusNode] = {}
         genera: dict[str, Genus] = {}
@@ -627,18 +629,33 @@ class _Checker:
             rows, cols = len(table), len(table[0])
             ga, gb = genera.get(node.a.text), genera.get(node.b.text)
             where = node.table or node.pattern or node
-            if ga is not None and ga.tows % rows:
+            if ga is not None and _axis_aligned(ga.direction) and ga.tows % rows:
                 self.error(f"crossing table {node.a.text}/{node.b.text} has {rows} rows but genus '{node.a.text}' has "
                            f"{ga.tows} tows per cell", where.span,
                            f"rows are indexed by {node.a.text}'s tow index mod {rows}: its tows per cell must be a "
                            f"multiple of {rows}")
                 continue
-            if gb is not None and gb.tows % cols:
+            if gb is not None and _axis_aligned(gb.direction) and gb.tows % cols:
                 self.error(f"crossing table {node.a.text}/{node.b.text} has {cols} columns but genus '{node.b.text}' "
                            f"has {gb.tows} tows per cell", where.span,
                            f"columns are indexed by {node.b.text}'s tow index mod {cols}: its tows per cell must be a "
                            f"multiple of {cols}")
                 continue
+            if ga is not None and gb is not None and self.cell is not None:
+                T = np.asarray(table)
+                bad = None
+                for label, da, db in zip(("lambda_x", "lambda_y"), _index_shifts(ga, self.cell),
+                                         _index_shifts(gb, self.cell)):
+                    if not np.array_equal(np.roll(T, (-da, -db), axis=(0, 1)), T):
+                        bad = (label, da, db)
+                        break
+                if bad is not None:
+                    self.error(f"crossing table {node.a.text}/{node.b.text} does not repeat with the unit cell: "
+                               f"translating by {bad[0]} shifts the tow indices of '{node.a.text}' by {bad[1]} "
+                               f"and of '{node.b.text}' by {bad[2]}, which changes the table", where.span,
+                               "use a unit cell that is a period of the interlacing (e.g. double it), "
+                               "see docs/language.md")
+                    continue
             rules[key] = (CrossingRule(a=node.a.text, b=node.b.text, table=table, pattern=pattern_text,
                                        span=node.span), node)
         return rules
@@ -687,6 +704,33 @@ class _Checker:
                 continue
             out.append(Correlation(a=node.a.text, b=node.b.text, variable=var, coefficient=c, span=node.span))
         return out
+
+
+def _axis_aligned(direction: float) -> bool:
+    return direction in (0.0, 90.0)
+
+
+def _normal(direction: float) -> tuple[float, float]:
+    """Unit normal n (the rho-axis) of a genus, oriented as in :class:`~textile_dsl.topology.Topology`.
+
+    Tows at |angle| <= 45 deg march along x (n_y > 0), others along y (n_x > 0).
+    """
+    t = math.radians(direction)
+    d = (math.cos(t), math.sin(t))
+    if direction == 0.0:
+        d = (1.0, 0.0)
+    elif direction == 90.0:
+        d = (0.0, 1.0)
+    axis = 0 if abs(direction) <= 45.0 else 1
+    if d[axis] < 0:
+        d = (-d[0], -d[1])
+    return (-d[1], d[0]) if axis == 0 else (d[1], -d[0])
+
+
+def _index_shifts(g: Genus, cell: tuple[float, float]) -> tuple[int, int]:
+    """Change of the tow lattice index k under the cell translations (lambda_x, 0) and (0, lambda_y)."""
+    n = _normal(g.direction)
+    return (round(cell[0] * n[0] / g.spacing), round(cell[1] * n[1] / g.spacing))
 
 
 def _lattice_distance(oa: float, sa: float, ob: float, sb: float) -> float:
