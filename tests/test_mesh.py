@@ -211,3 +211,62 @@ def test_trial_occupancy_and_bad_input():
     bad = Specimen(spec.topology, spec.x[::-1].copy(), spec.y, spec.occ)
     with pytest.raises(FormatError):
         build_mesh(bad)
+
+
+# ------------------------------------------------------------------ generated specimens
+ARCHS = [("plain_weave", (2, 2), None), ("triaxial_braid", (1, 1), None), ("angle_interlock", (1, 1), (120, 60))]
+
+
+def generated(name, cells, grid, seed=3):
+    import textile_dsl as td
+    from textile_dsl.errors import TextileError
+
+    try:
+        topo = td.load(name).compile(cells=cells)
+    except TextileError as exc:  # pragma: no cover - only while a bundled file is broken upstream
+        pytest.skip(f"{name} does not compile: {exc}")
+    return td.generate(topo, grid=grid, rng=seed, keep_trial=True)
+
+
+@pytest.mark.parametrize("name,cells,grid", ARCHS)
+def test_generated_specimens_mesh_cleanly(name, cells, grid):
+    spec = generated(name, cells, grid)
+    m = build_mesh(spec)
+    assert m.n_elements > 0
+    assert np.all(m.min_jacobian() > 0)
+    # volume: identity with the trapezoid weights, edge deficit small (2-3 % at 0.1 mm, see docs)
+    occ, w = m.nodal_weights()
+    dx, dy = spec.spacing
+    vm = m.tow_volumes()
+    wsum = np.bincount(occ.tow, weights=w * (occ.zhi - occ.zlo) * dx * dy, minlength=len(vm))
+    np.testing.assert_allclose(vm, wsum, rtol=1e-9, atol=1e-12)
+    vp = point_volumes(spec)
+    present = vp > 0
+    rel = (vp[present] - vm[present]) / vp[present]
+    assert np.all(rel >= -1e-9)
+    # whole specimen: the edge term is a few per cent at 0.1 mm; a single tow clipped to a short
+    # piece at a specimen corner (bias tows) has a large perimeter / area ratio, hence the looser bound
+    assert (vp.sum() - vm.sum()) / vp.sum() < 0.06
+    assert np.all(rel < 0.25), rel.max()
+    # every tow present is one body: its elements' node graph is connected
+    conn = [(m.hexahedra, m.elem_tow[:m.n_hex], 0), (m.wedges, m.elem_tow[m.n_hex:], m.n_hex)]
+    g = nx.Graph()
+    for c, tows, off in conn:
+        e = np.repeat(np.arange(len(c)) + off, c.shape[1])
+        g.add_edges_from(zip((("e", int(k)) for k in e), (("n", int(n)) for n in c.ravel())))
+    comps = nx.number_connected_components(g)
+    assert comps == len(np.unique(m.elem_tow))
+    # fibre directions are unit and roughly along the tows' nominal directions
+    d = np.asarray(spec.topology.tow_direction)[m.elem_tow]
+    cosang = np.abs(np.einsum("ij,ij->i", m.elem_fibre[:, :2], d))
+    np.testing.assert_allclose(np.linalg.norm(m.elem_fibre, axis=1), 1.0, atol=1e-12)
+    assert np.median(cosang) > 0.98
+    # contacts tagged by the generator become sets; z-contact facets coincide pairwise
+    if len(spec.contacts):
+        assert m.contact_pairs and m.node_sets
+    for key, faces in m.face_sets.items():
+        assert np.all(np.isin(faces[:, 1], [1, 2, 3, 4, 5, 6]))
+        assert key.split("_ON_")[1] in set(m.tow_names)
+        # a z-contact top face (S2) and its partner bottom faces (S1) lie on other tows' surfaces
+        if key.startswith("ZC_"):
+            assert np.all(np.isin(faces[:, 1], [1, 2]))

@@ -20,7 +20,7 @@ from textile_dsl.mesh import build_mesh  # noqa: E402
 
 def test_labels_are_tows_or_matrix_and_genus_map_agrees():
     spec = synthetic_specimen()
-    img = voxelize(spec, nx=80, ny=80, nz=40)
+    img = voxelize(spec, nx=80, ny=80, nz=40, extent="mesh")
     assert img.shape == (80, 80, 40)
     assert img.labels.min() == 0 and img.labels.max() == spec.topology.n_tows
     # genus image is the genus of the label, matrix 0
@@ -39,8 +39,8 @@ def test_labels_are_tows_or_matrix_and_genus_map_agrees():
 def test_label_volume_matches_mesh_volume_at_fine_resolution():
     for spec in (synthetic_specimen(), bias_specimen()):
         vm = build_mesh(spec).tow_volumes()
-        coarse = voxelize(spec, nx=40, ny=40, nz=10).tow_volumes()
-        fine = voxelize(spec, nx=160, ny=160, dz=0.001).tow_volumes()
+        coarse = voxelize(spec, nx=40, ny=40, nz=10, extent="mesh").tow_volumes()
+        fine = voxelize(spec, nx=160, ny=160, dz=0.001, extent="mesh").tow_volumes()
         np.testing.assert_allclose(fine, vm, rtol=0.01)
         # refinement brings the voxel volume closer to the mesh volume
         assert np.abs(fine - vm).sum() < np.abs(coarse - vm).sum()
@@ -49,7 +49,7 @@ def test_label_volume_matches_mesh_volume_at_fine_resolution():
 def test_z_contacting_tows_never_share_a_voxel():
     """warp1 rests on weft1 over a contact patch: no voxel is labelled twice (conflicts), none is lost."""
     spec = synthetic_specimen()
-    img = voxelize(spec, nx=41, ny=41, dz=0.0025)
+    img = voxelize(spec, nx=41, ny=41, dz=0.0025, extent="mesh")
     assert img.conflicts == 0
     col = img.labels[20, 18]  # the crossing column (x = 2, y = 1.8)
     assert set(np.unique(col)) >= {1, 3}
@@ -102,3 +102,22 @@ def test_bad_requests():
         voxelize(spec, dz=-1.0)
     with pytest.raises(OptionError):
         voxelize(spec, smooth_edges=True)
+
+
+def test_generated_plain_weave_voxels():
+    import textile_dsl as td
+
+    spec = td.generate(td.load("plain_weave").compile(cells=(2, 2)), rng=5)
+    vm = build_mesh(spec).tow_volumes()
+    img = voxelize(spec, nx=2 * (len(spec.x) - 1), ny=2 * (len(spec.y) - 1), dz=0.0015, extent="mesh")
+    assert img.conflicts <= 1e-4 * img.labels.size
+    np.testing.assert_allclose(img.tow_volumes().sum(), vm.sum(), rtol=0.01)
+    np.testing.assert_allclose(img.tow_volumes(), vm, rtol=0.03)
+    # default extent: the whole specimen [0, Lx] x [0, Ly]
+    full = voxelize(spec, nx=100, ny=100, nz=20)
+    Lx, Ly = spec.topology.size
+    np.testing.assert_allclose(full.origin[:2], 0.0)
+    np.testing.assert_allclose(full.spacing[:2], [Lx / 100, Ly / 100])
+    assert full.labels.shape == (100, 100, 20)
+    # the boundary strips outside the cell-centred grid are filled, not left as matrix
+    assert np.count_nonzero(full.labels[0]) > 0 and np.count_nonzero(full.labels[:, -1]) > 0

@@ -16,9 +16,13 @@ grid rectangles or half-rectangles, so the Jacobian determinant of a hexahedron
 is ``(dx/2)(dy/2)(t(xi, eta)/2)`` with ``t`` the bilinearly interpolated tow
 thickness, and that of a wedge is the same with a linear ``t``: it is positive
 everywhere as soon as the thickness is positive at every corner.  Grid points
-with ``z> - z< <= min_thickness`` (default 1e-9 mm; the generator produces
-them where a tow is squeezed to nothing) are therefore left out of the mesh;
-their volume is zero anyway.
+with ``z> - z< <= min_thickness`` (default 1e-4 mm = 0.1 um; the generator
+produces such points where a tow is squeezed to nothing, e.g. 59 of 19019
+points of an angle-interlock cell at 120 x 60) are left out of the mesh:
+an element with a corner of zero thickness has a zero Jacobian there, and a
+nearly-zero one is useless to a finite-element code.  Their volume is
+negligible (< min_thickness x dx x dy each) and is counted in
+``TowMesh.dropped_points``.
 
 Volume
 ------
@@ -406,7 +410,7 @@ def section_tangents(spec: Specimen, occ: Occupancy, window: int = 2) -> tuple[n
     return T, present
 
 
-def build_mesh(spec: Specimen, *, min_thickness: float = 1e-9, smooth_edges: bool = False,
+def build_mesh(spec: Specimen, *, min_thickness: float = 1e-4, smooth_edges: bool = False,
                smooth_passes: int = 2, fibre_window: int = 2, occupancy: Occupancy | None = None) -> TowMesh:
     """Mesh the tows of ``spec`` into hexahedra and wedges with shared nodes.
 
@@ -414,7 +418,8 @@ def build_mesh(spec: Specimen, *, min_thickness: float = 1e-9, smooth_edges: boo
     ----------
     spec : Specimen
     min_thickness : float
-        Grid points with ``z> - z< <= min_thickness`` (mm) are left out (see module notes).
+        Grid points with ``z> - z< <= min_thickness`` (mm, default 1e-4) are left out
+        (see module notes); ``0`` keeps every point of positive thickness.
     smooth_edges : bool
         Apply the lateral edge smoothing of Appendix A ("step 7"), see :func:`smooth_lateral_edges`.
     smooth_passes : int

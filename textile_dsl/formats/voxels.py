@@ -11,10 +11,14 @@ occupy, from the different interpolation of hexahedra and wedges), the tow
 whose interval centre is nearest wins and the number of such voxels is
 reported (``VoxelImage.conflicts``).
 
-Image geometry: ``nx x ny`` voxels over the meshed region ``[x_0, x_{N-1}] x
-[y_0, y_{N-1}]`` (defaults: the specimen grid counts minus one, one voxel per
-grid cell) and ``nz`` voxels (or a size ``dz``) over ``[min z<, max z>]``.
-Arrays are indexed ``[i, j, k]`` (x, y, z).
+Image geometry: ``nx x ny`` voxels over the whole specimen ``[0, Lx] x [0,
+Ly]`` (``extent="specimen"``, the default: what a periodic FFT solver wants;
+the generator's grid is cell-centred, so the half-cell strips outside the
+outermost grid points take the solid of the nearest grid cell, extended at
+constant section) or over the meshed region ``[x_0, x_{N-1}] x [y_0,
+y_{N-1}]`` (``extent="mesh"``: then the label volume converges to the mesh
+volume).  Default counts: one voxel per grid point; ``nz`` voxels (or a size
+``dz``) over ``[min z<, max z>]``.  Arrays are indexed ``[i, j, k]`` (x, y, z).
 
 Files
 -----
@@ -118,14 +122,17 @@ def _label_dtype(n: int):
 
 def voxelize(specimen, nx: int | None = None, ny: int | None = None, nz: int | None = None,
              dz: float | None = None, zrange: tuple[float, float] | None = None, fibre: bool = False,
-             chunk: int = 65536, **mesh_options) -> VoxelImage:
+             extent: str = "specimen", chunk: int = 65536, **mesh_options) -> VoxelImage:
     """Voxel label image of a specimen's tows.
 
     Parameters
     ----------
     specimen : Specimen or TowMesh
     nx, ny : int, optional
-        Voxels along x and y over the meshed region (default: one per grid cell).
+        Voxels along x and y (default: one per grid point).
+    extent : {"specimen", "mesh"}
+        xy box of the image: the specimen ``[0, Lx] x [0, Ly]`` or the meshed region
+        (module notes).
     nz : int, optional
         Voxels through the thickness; or give ``dz`` (mm).  Default: ``dz`` = min(grid spacing in x, z extent / 20).
     zrange : (float, float), optional
@@ -154,8 +161,16 @@ def voxelize(specimen, nx: int | None = None, ny: int | None = None, nz: int | N
     if occ is None:
         raise FormatError("this mesh carries no grid data to voxelise")
     gx, gy = mesh.grid_x, mesh.grid_y
-    nx = len(gx) - 1 if nx is None else int(nx)
-    ny = len(gy) - 1 if ny is None else int(ny)
+    if extent not in ("specimen", "mesh"):
+        raise OptionError(f"extent must be 'specimen' or 'mesh', not {extent!r}")
+    size = getattr(getattr(specimen, "topology", None), "size", None)
+    if extent == "specimen" and size is not None:
+        box = (min(0.0, float(gx[0])), max(float(size[0]), float(gx[-1])),
+               min(0.0, float(gy[0])), max(float(size[1]), float(gy[-1])))
+    else:
+        box = (float(gx[0]), float(gx[-1]), float(gy[0]), float(gy[-1]))
+    nx = len(gx) if nx is None else int(nx)
+    ny = len(gy) if ny is None else int(ny)
     if zrange is None:
         if len(occ) == 0:
             raise FormatError("the specimen has no tows to voxelise")
@@ -176,7 +191,7 @@ def voxelize(specimen, nx: int | None = None, ny: int | None = None, nz: int | N
     if total > MAX_VOXELS:
         raise LimitError(f"a {nx} x {ny} x {nz} voxel image ({total:.3g} voxels) exceeds the limit of "
                          f"{MAX_VOXELS:.3g}; use a coarser resolution or a smaller specimen")
-    x0, x1, y0, y1 = float(gx[0]), float(gx[-1]), float(gy[0]), float(gy[-1])
+    x0, x1, y0, y1 = box
     sx, sy, sz = (x1 - x0) / nx, (y1 - y0) / ny, (z1 - z0) / nz
     xc = x0 + (np.arange(nx) + 0.5) * sx
     yc = y0 + (np.arange(ny) + 0.5) * sy
@@ -198,8 +213,9 @@ def voxelize(specimen, nx: int | None = None, ny: int | None = None, nz: int | N
     # columns: cell and local coordinates
     ci = np.clip(np.searchsorted(gx, xc, side="right") - 1, 0, ncx - 1)
     cj = np.clip(np.searchsorted(gy, yc, side="right") - 1, 0, ncy - 1)
-    u_all = (xc - gx[ci]) / (gx[ci + 1] - gx[ci])
-    v_all = (yc - gy[cj]) / (gy[cj + 1] - gy[cj])
+    # outside the grid hull: the nearest cell's boundary section (constant extension)
+    u_all = np.clip((xc - gx[ci]) / (gx[ci + 1] - gx[ci]), 0.0, 1.0)
+    v_all = np.clip((yc - gy[cj]) / (gy[cj + 1] - gy[cj]), 0.0, 1.0)
     col_i = np.repeat(np.arange(nx), ny)
     col_j = np.tile(np.arange(ny), nx)
     ncol = nx * ny
@@ -256,7 +272,7 @@ def _image_of(specimen, options: dict) -> VoxelImage:
     if isinstance(specimen, VoxelImage):
         _check_left(options, "voxel")
         return specimen
-    keys = ("nx", "ny", "nz", "dz", "zrange", "fibre", "chunk", "min_thickness", "fibre_window")
+    keys = ("nx", "ny", "nz", "dz", "zrange", "fibre", "extent", "chunk", "min_thickness", "fibre_window")
     vopts = {k: options.pop(k) for k in list(options) if k in keys}
     _check_left(options, "voxel")
     return voxelize(specimen, **vopts)
