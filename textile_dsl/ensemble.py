@@ -127,7 +127,7 @@ def _chunk(topology, grid, spacing, procedure, items, keep_trial):
     return [_one(topology, grid, spacing, procedure, k, ss, keep_trial, p) for k, ss, p in items]
 
 
-def _executor(workers, scheduler):
+def _executor(workers, scheduler, timeout=10.0):
     if scheduler is not None:
         try:
             from distributed import Client
@@ -137,7 +137,7 @@ def _executor(workers, scheduler):
             return scheduler.get_executor(pure=False), None, "dask", \
                 max(1, len(scheduler.scheduler_info().get("workers", {})) or 1)
         try:
-            client = Client(str(scheduler), timeout=10)
+            client = Client(str(scheduler), timeout=timeout)
         except (OSError, TimeoutError, ValueError) as exc:
             raise OptionError(f"cannot connect to the Dask scheduler at {scheduler!r}: {exc}") from None
         nworkers = max(1, len(client.scheduler_info().get("workers", {})))
@@ -151,7 +151,7 @@ def run_ensemble(topology, n: int, seed: int = 0, grid=None, spacing=None, proce
                  workers: int | None = None, scheduler=None, keep_trial: bool = True,
                  save_dir: str | os.PathLike | None = None,
                  callback: Callable[[int, int], None] | None = None,
-                 chunk: int | None = None) -> EnsembleResult:
+                 chunk: int | None = None, connect_timeout: float = 10.0) -> EnsembleResult:
     """Generate and measure ``n`` specimens of ``topology``.
 
     Parameters
@@ -178,6 +178,8 @@ def run_ensemble(topology, n: int, seed: int = 0, grid=None, spacing=None, proce
         Called in the calling process as specimens complete.
     chunk : int, optional
         Specimens per task (default: about 4 tasks per worker).
+    connect_timeout : float
+        Seconds to wait for a Dask scheduler given by address.
 
     Returns
     -------
@@ -206,7 +208,7 @@ def run_ensemble(topology, n: int, seed: int = 0, grid=None, spacing=None, proce
         paths = [str(save_dir / f"specimen_{k:0{width}d}.npz") for k in range(n)]
     items = [(k, seeds[k], paths[k]) for k in range(n)]
     t0 = time.perf_counter()
-    ex, client, kind, nw = _executor(workers, scheduler)
+    ex, client, kind, nw = _executor(workers, scheduler, connect_timeout)
     results = [None] * n
     done = 0
     try:
