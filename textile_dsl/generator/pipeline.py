@@ -30,7 +30,7 @@ from .grid import make_grid
 from .smoothing import smooth_corrections
 from .trial import trial_sections
 from .verify import check_occupancy
-from .zorder import group_points, zorder
+from .zorder import group_points, size_classes, zorder
 
 __all__ = ["generate", "PROCEDURES", "STAGES"]
 
@@ -54,20 +54,19 @@ def _seed_of(rng):
     return np.random.SeedSequence(int(rng)), int(rng)
 
 
-def _contacts(tow, i, j, zlo, zhi, ny):
+def _contacts(tow, i, j, zlo, zhi, groups):
     """Z-contacts: consecutive intervals (sorted by z) at a point touching within 1e-9 mm."""
-    key = i.astype(np.int64) * ny + j
-    order, starts, sizes = group_points(key, zlo + 1e-3 * zhi)
-    R = len(order)
-    if R < 2:
+    order, starts, sizes = groups
+    out = []
+    for k, I in size_classes(order, starts, sizes, zlo + 1e-6 * zhi):
+        a, b = I[:, :-1].ravel(), I[:, 1:].ravel()
+        mat = ((zhi[a] - zlo[a]) > 1e-12) & ((zhi[b] - zlo[b]) > 1e-12)
+        touch = mat & (np.abs(zlo[b] - zhi[a]) <= 1e-9) & (tow[a] != tow[b])
+        a, b = a[touch], b[touch]
+        out.append(np.stack([tow[a], tow[b], i[a], j[a], np.full(len(a), CONTACT_Z)], axis=1))
+    if not out:
         return np.zeros((0, 5), np.int32)
-    a, b = order[:-1], order[1:]
-    same = np.ones(R - 1, bool)
-    same[starts[1:] - 1] = False
-    mat = ((zhi[a] - zlo[a]) > 1e-12) & ((zhi[b] - zlo[b]) > 1e-12)
-    touch = same & mat & (np.abs(zlo[b] - zhi[a]) <= 1e-9) & (tow[a] != tow[b])
-    a, b = a[touch], b[touch]
-    return np.stack([tow[a], tow[b], i[a], j[a], np.full(len(a), CONTACT_Z)], axis=1).astype(np.int32)
+    return np.concatenate(out).astype(np.int32)
 
 
 def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", keep_trial=False,
@@ -146,35 +145,44 @@ def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", ke
     report("zorder", t)
     # 5. smoothing of the corrections along the fibres (constrained)
     t = time.perf_counter()
-    info = smooth_corrections(rec, mid_before, key, topology, g)
+    groups = group_points(key)
+    info = smooth_corrections(rec, mid_before, key, topology, g, groups=groups)
     stats.update(info)
     report("smoothing", t)
     # 6. verification and contacts
     t = time.perf_counter()
-    chk = check_occupancy(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi, Oz, genus, g.ny)
+    chk = check_occupancy(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi, Oz, genus, g.ny, groups=groups)
     if chk["overlaps"]:
         raise GeneratorError(f"internal error: {chk['overlaps']} interpenetrating record pairs remain "
                              "after the corrections")
     stats["order_errors"] = chk["order_errors"]
-    occ = Occupancy(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi).sorted()
+    occ = Occupancy(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi)
+    npg = g.nx * g.ny
+    okey = occ.tow.astype(np.int64) * npg + occ.i.astype(np.int64) * g.ny + occ.j
+    srt = np.argsort(okey)  # keys are unique: one record per (tow, grid point)
+    occ = Occupancy(occ.tow[srt], occ.i[srt], occ.j[srt], occ.zlo[srt], occ.zhi[srt])
+    okey = okey[srt]
     # abutments still present (both tows keep the point)
     if len(abut):
         akey = abut[:, 2].astype(np.int64) * g.ny + abut[:, 3]
-        okey = occ.tow.astype(np.int64) * (g.nx * g.ny) + occ.i.astype(np.int64) * g.ny + occ.j
-        ka = abut[:, 0].astype(np.int64) * (g.nx * g.ny) + akey
-        kb = abut[:, 1].astype(np.int64) * (g.nx * g.ny) + akey
-        valid = np.isin(ka, okey) & np.isin(kb, okey)
+
+        def present(k):
+            pos = np.minimum(np.searchsorted(okey, k), len(okey) - 1)
+            return okey[pos] == k
+
+        valid = present(abut[:, 0].astype(np.int64) * npg + akey) & present(abut[:, 1].astype(np.int64) * npg + akey)
         ab = np.unique(abut[valid], axis=0)
         ab = np.column_stack([ab, np.full(len(ab), CONTACT_ABUTMENT)]).astype(np.int32)
     else:
         ab = np.zeros((0, 5), np.int32)
-    cz = _contacts(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi, g.ny)
+    cz = _contacts(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi, groups)
     contacts = np.concatenate([ab, cz]) if len(cz) else ab
     if len(contacts):
-        contacts = contacts[np.lexsort((contacts[:, 4], contacts[:, 3], contacts[:, 2], contacts[:, 1],
-                                        contacts[:, 0]))]
+        ck = contacts.astype(np.int64)
+        contacts = contacts[np.argsort(((ck[:, 0] * topology.n_tows + ck[:, 1]) * npg + ck[:, 2] * g.ny
+                                        + ck[:, 3]) * 2 + ck[:, 4])]
     report("verify", t)
-    npts = len(np.unique(occ.i.astype(np.int64) * g.ny + occ.j))
+    npts = len(groups[1])
     stats.update({
         "records": len(occ), "occupied_points": int(npts), "contacts": int(len(contacts)),
         "abutments": int(len(ab)),

@@ -28,47 +28,64 @@ from __future__ import annotations
 import numpy as np
 
 from .discretize import Records
-from .zorder import group_points
+from .zorder import group_points, size_classes
 
 __all__ = ["smooth_corrections", "fibre_neighbours", "TOL"]
 
 TOL = 1e-12
 
 
-def fibre_neighbours(rec: Records, topology, grid):
-    """For k = -1, +1: gather indices (two per record, -1 if missing) and weights."""
+def fibre_neighbours(rec: Records, topology, grid, which: np.ndarray | None = None):
+    """Along-fibre neighbours of records ``which`` (default all) on rows r-1 and r+1.
+
+    Returns, for k = -1, +1, (i0, i1, w0, w1, ok): the two records bracketing the
+    neighbour position (linear interpolation weights w0, w1) and whether it exists.
+    """
     nt = topology.n_tows
     nrows = max(grid.nx, grid.ny)
     table = np.full((nt, nrows), -1, dtype=np.int64)
     table[rec.sec_tow, rec.sec_row] = np.arange(len(rec.sec_count))
     start = rec.sec_start
     rs = rec.rec_sec
+    if which is not None:
+        rs = rs[which]
     t = rec.sec_tow[rs]
     r = rec.sec_row[rs].astype(np.int64)
-    c = rec.col(rs).astype(np.int64)
     ax = rec.sec_axis
+    c = (np.where(ax[rs] == 0, rec.j[which], rec.i[which]) if which is not None
+         else rec.col(rs)).astype(np.int64)
     n = np.asarray(topology.tow_normal, dtype=float)
     # columns per row of the nominal centreline
     dr = np.where(ax == 0, grid.dx, grid.dy)
     dc = rec._dc
     nm = np.where(ax == 0, n[rec.sec_tow, 0], n[rec.sec_tow, 1])
     ncr = np.where(ax == 0, n[rec.sec_tow, 1], n[rec.sec_tow, 0])
-    drift = (-nm / ncr * dr / dc)[rs]
+    drift_s = -nm / ncr * dr / dc
+    drift = drift_s[rs]
+    oblique = bool(np.any(drift_s != 0))
     nrow_tow = np.where(ax == 0, grid.nx, grid.ny)[rs]
     out = []
     for k in (-1, 1):
         rr = r + k
         okr = (rr >= 0) & (rr < nrow_tow)
         s2 = np.where(okr, table[t, np.clip(rr, 0, nrows - 1)], -1)
+        s2c = np.maximum(s2, 0)
+        c0 = rec.sec_col0[s2c]
+        cnt = rec.sec_count[s2c]
+        st = start[s2c]
+        if not oblique:
+            inside = (s2 >= 0) & (c >= c0) & (c < c0 + cnt)
+            i0 = np.where(inside, st + c - c0, 0)
+            w = inside.astype(float)
+            out.append((i0, i0, w, np.zeros_like(w), inside))
+            continue
         cf = c + k * drift
         f0 = np.floor(cf).astype(np.int64)
         fr = cf - f0
-        c0 = rec.sec_col0[np.maximum(s2, 0)]
-        cnt = rec.sec_count[np.maximum(s2, 0)]
         idx = []
         for cc in (f0, f0 + 1):
             inside = (s2 >= 0) & (cc >= c0) & (cc < c0 + cnt)
-            idx.append(np.where(inside, start[np.maximum(s2, 0)] + cc - c0, -1))
+            idx.append(np.where(inside, st + cc - c0, -1))
         w0 = np.where(idx[0] >= 0, 1.0 - fr, 0.0)
         w1 = np.where(idx[1] >= 0, fr, 0.0)
         tot = w0 + w1
@@ -80,9 +97,32 @@ def fibre_neighbours(rec: Records, topology, grid):
     return out
 
 
+def _active_records(rec: Records, delta: np.ndarray, topology, grid, reach: int):
+    """Records of sections within ``reach`` rows (same tow) of a section with a nonzero delta."""
+    nzs = rec.sec_count > 0
+    S = len(rec.sec_count)
+    has = np.zeros(S, bool)
+    if len(delta):
+        has[nzs] = np.add.reduceat((delta != 0).astype(np.int64), rec.sec_start[nzs]) > 0
+    nrows = max(grid.nx, grid.ny)
+    flag = np.zeros((topology.n_tows, nrows + 2 * reach), bool)
+    flag[rec.sec_tow[has], rec.sec_row[has] + reach] = True
+    grown = flag.copy()
+    for k in range(1, reach + 1):
+        grown[:, k:] |= flag[:, :-k]
+        grown[:, :-k] |= flag[:, k:]
+    act_sec = grown[rec.sec_tow, rec.sec_row + reach]
+    return np.flatnonzero(np.repeat(act_sec, rec.sec_count))
+
+
 def smooth_corrections(rec: Records, mid_before: np.ndarray, key: np.ndarray, topology, grid,
-                       recursions: int = 4):
+                       recursions: int = 4, groups=None):
     """Smooth the z-ordering corrections of ``rec`` (in place) and restore invalid points.
+
+    Parameters
+    ----------
+    groups : (order, starts, sizes), optional
+        Records grouped by grid point (:func:`~.zorder.group_points` of ``key``).
 
     Returns
     -------
@@ -95,32 +135,28 @@ def smooth_corrections(rec: Records, mid_before: np.ndarray, key: np.ndarray, to
     info = {"smoothing_points_restored": 0, "smoothing_records_changed": 0}
     if not np.any(delta != 0):
         return info
-    nb = fibre_neighbours(rec, topology, grid)
+    act = _active_records(rec, delta, topology, grid, recursions)
+    nb = fibre_neighbours(rec, topology, grid, act)
     cnt = 1.0 + sum(g.astype(float) for *_, g in nb)
-    d = delta
+    d = delta.copy()
     for _ in range(recursions):
-        acc = d.copy()
+        acc = d[act]
         for i0, i1, w0, w1, g in nb:
-            acc += np.where(g, w0 * d[i0] + w1 * d[i1], 0.0)
-        d = acc / cnt
+            acc = acc + np.where(g, w0 * d[i0] + w1 * d[i1], 0.0)
+        d[act] = acc / cnt
     new_mid = mid_before + d
     lo_new, hi_new = new_mid - half, new_mid + half
-    # validity: keep the pre-smoothing stacking order at every point
-    order, starts, sizes = group_points(key, rec.zlo)
-    R = len(order)
-    if R > 1:
-        a, b = order[:-1], order[1:]
-        same = np.ones(R - 1, bool)
-        same[starts[1:] - 1] = False  # pairs straddling two points
-        broken = same & (hi_new[a] > lo_new[b] + TOL)
-        if broken.any():
-            pos = np.flatnonzero(broken)
-            gid = np.searchsorted(starts, pos, side="right") - 1
-            badg = np.unique(gid)
-            info["smoothing_points_restored"] = int(len(badg))
-            sel = order[np.isin(np.repeat(np.arange(len(starts)), sizes), badg)]
+    # validity: the pre-smoothing stacking order must still hold at every point
+    order, starts, sizes = group_points(key) if groups is None else groups
+    restored = 0
+    for k, I in size_classes(order, starts, sizes, rec.zlo + 1e-6 * rec.zhi):
+        bad = np.any(hi_new[I[:, :-1]] > lo_new[I[:, 1:]] + TOL, axis=1)
+        if bad.any():
+            sel = I[bad].ravel()
             lo_new[sel] = rec.zlo[sel]
             hi_new[sel] = rec.zhi[sel]
+            restored += int(bad.sum())
+    info["smoothing_points_restored"] = restored
     info["smoothing_records_changed"] = int(np.count_nonzero((lo_new != rec.zlo) | (hi_new != rec.zhi)))
     rec.zlo, rec.zhi = lo_new, hi_new
     return info

@@ -2,9 +2,7 @@
 
 Counts, at every multiply occupied grid point, the pairs of tows whose intervals
 overlap by more than ``tol`` (interpenetration) and the pairs of different-genus tows
-that violate O^(z) by more than ``tol`` (Eq. 6), plus the same-genus overhangs that
-break the overhang rule (sharing material points that are not separated in z, or whose
-neighbouring rows are not).
+that violate O^(z) by more than ``tol`` (Eq. 6), and the same-genus pairs that overlap.
 
 Notes
 -----
@@ -15,19 +13,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from .zorder import group_points
+from .zorder import group_points, size_classes
 
 __all__ = ["check_occupancy", "point_pairs"]
 
 
-def point_pairs(tow, i, j, ny):
-    """All pairs (a, b) of records sharing a grid point, as record-index arrays (a < b in point order)."""
-    key = i.astype(np.int64) * int(ny) + j.astype(np.int64)
-    order, starts, sizes = group_points(key, np.zeros(len(key)))
+def point_pairs(tow, i, j, ny, groups=None):
+    """All pairs (a, b) of records sharing a grid point, as record-index arrays."""
+    if groups is None:
+        key = np.asarray(i).astype(np.int64) * int(ny) + np.asarray(j).astype(np.int64)
+        groups = group_points(key)
+    order, starts, sizes = groups
     A, B = [], []
-    for k in np.unique(sizes[sizes >= 2]):
-        k = int(k)
-        I = order[starts[sizes == k][:, None] + np.arange(k)]
+    for k, I in size_classes(order, starts, sizes):
         p, q = np.triu_indices(k, 1)
         A.append(I[:, p].ravel())
         B.append(I[:, q].ravel())
@@ -37,7 +35,7 @@ def point_pairs(tow, i, j, ny):
     return np.concatenate(A), np.concatenate(B)
 
 
-def check_occupancy(tow, i, j, zlo, zhi, Oz, genus, ny, tol=1e-9) -> dict:
+def check_occupancy(tow, i, j, zlo, zhi, Oz, genus, ny, tol=1e-9, groups=None) -> dict:
     """Interpenetration, O^(z) and overhang-rule violations of an occupancy.
 
     Returns
@@ -45,12 +43,11 @@ def check_occupancy(tow, i, j, zlo, zhi, Oz, genus, ny, tol=1e-9) -> dict:
     dict
         ``overlaps``: record pairs at one point overlapping by more than ``tol``;
         ``order_errors``: different-genus pairs not ordered as O^(z) says;
-        ``overhang_errors``: same-genus pairs with material at a shared point whose
-        shared points on the neighbouring rows (of their marching axis) overlap;
+        ``same_genus_overlaps``: the overlapping pairs of same-genus tows;
         ``cohabited_pairs``: all record pairs sharing a point.
     """
     tow = np.asarray(tow)
-    a, b = point_pairs(tow, i, j, ny)
+    a, b = point_pairs(tow, i, j, ny, groups)
     ta, tb = tow[a], tow[b]
     ov = (np.minimum(zhi[a], zhi[b]) - np.maximum(zlo[a], zlo[b])) > tol
     o = Oz[ta, tb]

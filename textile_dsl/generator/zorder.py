@@ -33,14 +33,18 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["zorder", "group_points", "pair_errors", "TOL"]
+__all__ = ["zorder", "group_points", "size_classes", "pair_errors", "TOL"]
 
 TOL = 1e-12
 
 
-def group_points(key: np.ndarray, sort_by: np.ndarray):
-    """Sort records by (key, sort_by); return the order, group starts and sizes."""
-    order = np.lexsort((sort_by, key))
+def group_points(key: np.ndarray):
+    """Group records by grid point: (order, starts, sizes), arbitrary order inside a group.
+
+    One unstable ``argsort`` of the int64 point ids (much faster than a multi-key
+    ``lexsort``); use :func:`size_classes` to get each group sorted by z.
+    """
+    order = np.argsort(key)
     ks = key[order]
     R = len(ks)
     if R == 0:
@@ -52,6 +56,16 @@ def group_points(key: np.ndarray, sort_by: np.ndarray):
     starts = np.flatnonzero(brk)
     sizes = np.diff(np.append(starts, R))
     return order, starts, sizes
+
+
+def size_classes(order, starts, sizes, zkey=None, kmin=2):
+    """Yield (k, I) for each group size k >= kmin: I (P, k) record indices, rows sorted by ``zkey``."""
+    for k in np.unique(sizes[sizes >= kmin]):
+        k = int(k)
+        I = order[starts[sizes == k][:, None] + np.arange(k)]
+        if zkey is not None and k > 1:
+            I = np.take_along_axis(I, np.argsort(zkey[I], axis=1, kind="stable"), axis=1)
+        yield k, I
 
 
 def pair_errors(lo: np.ndarray, hi: np.ndarray, O: np.ndarray) -> np.ndarray:
@@ -144,10 +158,8 @@ def zorder(zlo: np.ndarray, zhi: np.ndarray, tow: np.ndarray, key: np.ndarray, O
     zlo = zlo.copy()
     zhi = zhi.copy()
     info = {"zorder_points": 0, "zorder_records_moved": 0, "zorder_rounds": 0, "zorder_unresolved": 0}
-    order, starts, sizes = group_points(key, 0.5 * (zlo + zhi))
-    for k in np.unique(sizes[sizes >= 2]):
-        k = int(k)
-        I = order[starts[sizes == k][:, None] + np.arange(k)]
+    order, starts, sizes = group_points(key)
+    for k, I in size_classes(order, starts, sizes, 0.5 * (zlo + zhi)):
         T = tow[I]
         G = genus[T]
         O = Oz[T[:, :, None], T[:, None, :]]
