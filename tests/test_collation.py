@@ -54,7 +54,7 @@ def synthetic_stats(topo, n_spec, L, ds, sigma, zeta, rng, variable="z"):
     n = len(tow)
     return SectionStats(specimen=spec.astype(np.int32), tow=tow.astype(np.int32), genus=np.zeros(n, np.int32),
                         line=line.astype(np.int32), s=s, s_local=s_local, npts=np.full(n, 10, np.int32),
-                        clipped=np.zeros(n, bool), ds=np.full(n, ds), **vals)
+                        clipped=np.zeros(n, bool), at_edge=np.zeros(n, bool), ds=np.full(n, ds), **vals)
 
 
 def test_periodic_interp():

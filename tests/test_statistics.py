@@ -153,7 +153,8 @@ def test_weft_axis1_and_clipping():
     sp = ellipse_specimen(topo, x, y, 0.0, 0.0, 1.2, 0.12, 0.0)
     st = section_statistics(sp)
     first = st.tow == 0
-    assert st.clipped[first].all()  # 0.3 mm from the edge with half-width 0.6
+    assert st.clipped[first].all()  # nominal half-width 0.87 mm at 0.3 mm from the edge
+    assert st.at_edge[first].all() and not st.at_edge[~first].any()
     assert not st.clipped[~first].any()
     assert np.allclose(st.xi[~first], 0.0, atol=1e-3)
     assert np.all(st.xi[first] > 0.05)  # the boundary biases a clipped centroid

@@ -69,8 +69,14 @@ class SectionStats:
     npts : ndarray of int32
         Number of occupancy records in the section.
     clipped : ndarray of bool
-        The section reaches the first or last grid point across it, i.e. the
-        specimen boundary may cut it; its centroid and area are then biased.
+        The *nominal* section (profile centroid and width, widened by three
+        standard deviations of xi and of the half-width, and by one grid step)
+        reaches beyond the specimen along the grid line, so the boundary may cut
+        the realised section and bias its centroid and area.  The criterion uses
+        only the tow's nominal geometry, never the realised deviation, so leaving
+        these sections out does not bias the statistics of the others.
+    at_edge : ndarray of bool
+        The realised section occupies the first or last grid point across it.
     ds : ndarray of float64
         Along-tow distance (mm) between this tow's consecutive grid lines.
     """
@@ -88,6 +94,7 @@ class SectionStats:
     angle: np.ndarray
     npts: np.ndarray
     clipped: np.ndarray
+    at_edge: np.ndarray
     ds: np.ndarray
     meta: dict = field(default_factory=dict)
 
@@ -229,7 +236,7 @@ def section_statistics(specimen, which: str = "occ", specimen_index: int = 0) ->
     drho = np.where(ax == 0, dy * np.abs(nrec[:, 1]), dx * np.abs(nrec[:, 0]))
     m = moments_from_records(key, rho, drho, zlo, zhi, nk)
     edge = (across == 0) | (across == n_across)
-    clipped = np.bincount(key, weights=edge.astype(float), minlength=nk) > 0
+    at_edge = np.bincount(key, weights=edge.astype(float), minlength=nk) > 0
 
     s_tow = (uniq // L).astype(np.int64)
     s_line = (uniq % L).astype(np.int64)
@@ -244,11 +251,42 @@ def section_statistics(specimen, which: str = "occ", specimen_index: int = 0) ->
     s = (coord - rho_k * n_ax) / d_ax
     step = np.where(s_ax == 0, dx, dy) / np.abs(d_ax)
     genus = np.asarray(topo.genus, dtype=np.int32)[s_tow]
+    s_local = s - ph_t[s_tow]
+    clipped = _nominally_clipped(topo, genus, s_local, rho_k, s_ax, coord, nn, np.where(s_ax == 0, dy, dx))
     return SectionStats(
         specimen=np.full(nk, specimen_index, np.int32),
         tow=s_tow.astype(np.int32), genus=genus, line=s_line.astype(np.int32),
-        s=s, s_local=s - ph_t[s_tow],
+        s=s, s_local=s_local,
         xi=m["rho"] - rho_k, z=m["z"], area=m["area"], aspect=m["aspect"], angle=m["angle"],
-        npts=m["npts"], clipped=clipped, ds=step,
+        npts=m["npts"], clipped=clipped, at_edge=at_edge, ds=step,
         meta={"which": which, "spacing": (dx, dy), "grid": (nx, ny)},
     )
+
+
+def _nominally_clipped(topo, genus, s_local, rho_k, s_ax, coord, nn, step_across):
+    """Sections whose nominal extent (+ 3 sigma margins + one grid step) leaves the specimen."""
+    lx, ly = (float(v) for v in topo.size)
+    c = rho_k.copy()
+    half = np.zeros(len(c))
+    margin = np.abs(step_across)
+    for gi, g in enumerate(topo.architecture.genera):
+        sel = genus == gi
+        if not np.any(sel):
+            continue
+        sl = s_local[sel]
+        c[sel] += g.profile("xi")(sl)
+        a = np.maximum(g.profile("area")(sl), 1e-12)
+        ar = np.maximum(g.profile("aspect")(sl), 1e-12)
+        th = np.radians(g.profile("angle")(sl))
+        w2 = np.sqrt(4 * a * ar / np.pi) / 2
+        h2 = w2 / ar
+        hw = np.sqrt((w2 * np.cos(th)) ** 2 + (h2 * np.sin(th)) ** 2)
+        rel = 0.5 * np.hypot(g.sigma("area") / a, g.sigma("aspect") / ar)
+        half[sel] = hw
+        margin[sel] += 3.0 * g.sigma("xi") + 3.0 * hw * rel
+    # rho range of the specimen along the grid line (n has a positive cross-axis component)
+    lo = np.where(s_ax == 0, coord * nn[:, 0] + np.minimum(0.0, ly * nn[:, 1]),
+                  coord * nn[:, 1] + np.minimum(0.0, lx * nn[:, 0]))
+    hi = np.where(s_ax == 0, coord * nn[:, 0] + np.maximum(0.0, ly * nn[:, 1]),
+                  coord * nn[:, 1] + np.maximum(0.0, lx * nn[:, 0]))
+    return (c - half - margin < lo) | (c + half + margin > hi)
