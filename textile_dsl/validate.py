@@ -61,6 +61,8 @@ def _fmt(x: float) -> str:
 def _is_multiple(x: float, unit: float) -> tuple[bool, int]:
     """Whether ``x`` is (nearly) a whole multiple of ``unit`` (> 0), and which one."""
     q = x / unit
+    if not math.isfinite(q) or abs(q) > 1e15:
+        return False, 0
     n = round(q)
     return abs(q - n) <= _REL * max(1.0, abs(q)), int(n)
 
