@@ -1,0 +1,233 @@
+"""The three bundled architectures: valid, physically sensible, periodic, and as the paper describes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import textile_dsl
+from textile_dsl.checker import check_topology
+from textile_dsl.compiler import genus_frame, genus_profile, section_height, section_width
+from textile_dsl.tables import format_ordering
+
+NAMES = ["plain_weave", "angle_interlock", "triaxial_braid"]
+
+
+@pytest.fixture(scope="module", params=NAMES)
+def arch(request):
+    return textile_dsl.load(request.param)
+
+
+def _z(t, m, xy):
+    g = t.genus_of(m)
+    s = np.asarray(xy) @ t.tow_direction[m] - t.tow_phase[m]
+    return float(genus_profile(g, "z")(s))
+
+
+def test_passes_checker_without_errors_or_warnings(arch):
+    for cells in [(2, 2), (3, 1)]:
+        rep = check_topology(arch.compile(cells=cells))
+        assert rep.ok, rep.format()
+        assert not rep.warnings, rep.format()
+        assert rep.checked["crossovers"] > 0
+
+
+def test_sections_are_sensible(arch):
+    for g in arch.genera:
+        area = [v for _, v in genus_profile(g, "area").points]
+        aspect = [v for _, v in genus_profile(g, "aspect").points]
+        assert 8.0 <= min(aspect) and max(aspect) <= 12.0  # aspect ratio ~10
+        w = section_width(np.array(area)[:, None], np.array(aspect)[None, :])
+        assert 1.0 <= w.min() and w.max() <= 2.0  # widths 1-2 mm
+        h = section_height(np.array(area)[:, None], np.array(aspect)[None, :])
+        z = np.abs([v for _, v in genus_profile(g, "z").points]) + h.max() / 2
+        assert z.max() <= arch.thickness / 2 + 1e-9  # inside the nominal thickness
+
+
+def test_translation_by_a_cell_is_a_symmetry(arch):
+    """Cell translations map crossings onto crossings of the same genera, ordering and z."""
+    t = arch.compile(cells=(3, 3))
+    lx, ly = arch.cell
+    lookup = {}
+    for (m, n), xy in zip(t.crossings, t.crossing_xy):
+        lookup[(round(xy[0], 6), round(xy[1], 6), int(t.genus[m]), int(t.genus[n]))] = (int(m), int(n))
+    checked = 0
+    for (m, n), xy in zip(t.crossings, t.crossing_xy):
+        for shift in ([lx, 0.0], [0.0, ly]):
+            q = xy + shift
+            key = (round(q[0], 6), round(q[1], 6), int(t.genus[m]), int(t.genus[n]))
+            if key not in lookup:
+                assert not (q[0] < t.size[0] - 1e-6 and q[1] < t.size[1] - 1e-6), (xy, shift)
+                continue
+            m2, n2 = lookup[key]
+            assert t.Oz[m, n] == t.Oz[m2, n2]
+            assert _z(t, m, xy) == pytest.approx(_z(t, m2, q), abs=1e-6)
+            assert _z(t, n, xy) == pytest.approx(_z(t, n2, q), abs=1e-6)
+            checked += 1
+    assert checked > 0
+
+
+# ---------------------------------------------------------------------------------------------
+# plain weave
+
+
+def test_plain_weave_six_by_six_is_fig3():
+    t = textile_dsl.load("plain_weave").compile(size=(6, 6))
+    assert t.n_tows == 6 and [int(np.sum(t.genus == g)) for g in (0, 1)] == [3, 3]
+    assert len(t.crossings) == 9
+    # every warp alternates over/under along its length and every weft too (1/1 interlacing)
+    Ozb = t.Oz[:3, 3:]
+    assert np.all(Ozb[:, 1:] == -Ozb[:, :-1]) and np.all(Ozb[1:, :] == -Ozb[:-1, :])
+
+
+# ---------------------------------------------------------------------------------------------
+# angle interlock (Sec. 4.1, Fig. 2(c), Tables 1-3)
+
+TABLE3 = {  # genus: {variable: (sigma, zeta)}; xi is y for warps and x for wefts
+    "warp": {"xi": (0.021, 3.5), "z": (0.034, 3.65), "area": (0.017, 3.4), "aspect": (0.787, 10.6),
+             "angle": (0.89, 4.2)},
+    "top_weft": {"xi": (0.068, 3.4), "z": (0.029, 5.3), "area": (0.010, 3.1), "aspect": (0.302, 20.3),
+                 "angle": (0.775, 7.9)},
+    "center_weft": {"xi": (0.077, 3.9), "z": (0.016, 5.9), "area": (0.015, 3.4), "aspect": (0.706, 16.7),
+                    "angle": (0.925, 16.6)},
+    "bottom_weft": {"xi": (0.071, 4.0), "z": (0.024, 4.5), "area": (0.015, 3.8), "aspect": (0.337, 6.3),
+                    "angle": (0.939, 13.1)},
+}
+
+
+@pytest.fixture(scope="module")
+def interlock():
+    return textile_dsl.load("angle_interlock")
+
+
+def test_interlock_lattice_is_the_papers(interlock):
+    assert interlock.cell == (12.0, 6.0)
+    assert interlock.genus_names == ["warp", "top_weft", "center_weft", "bottom_weft"]
+    w = interlock.genus("warp")
+    assert (w.tows, w.spacing, w.period, w.shift) == (4, 1.5, 12.0, 3.0)  # lambda_x/4 spacing 1.5 = lambda_y/4
+    for name in ["top_weft", "center_weft", "bottom_weft"]:
+        g = interlock.genus(name)
+        assert (g.tows, g.spacing, g.period, g.shift) == (4, 3.0, 6.0, -1.5)
+
+
+def test_interlock_table3(interlock):
+    for gname, vals in TABLE3.items():
+        g = interlock.genus(gname)
+        for var, (sigma, zeta) in vals.items():
+            assert g.sigma(var) == pytest.approx(sigma) and g.zeta(var) == pytest.approx(zeta), (gname, var)
+
+
+def test_interlock_unit_cell_tables_1_2(interlock):
+    t = interlock.compile(cells=(1, 1))
+    assert t.n_tows == 16
+    assert [int(np.sum(t.genus == g)) for g in range(4)] == [4, 4, 4, 4]
+    blocks = [np.nonzero(t.genus == g)[0] for g in range(4)]
+    for a in range(4):
+        for b in range(4):
+            Z = t.Oz[np.ix_(blocks[a], blocks[b])]
+            R = t.Orho[np.ix_(blocks[a], blocks[b])]
+            if a == b:  # Table 1: 0 within a genus; Table 2: the four within-genus regions are filled
+                assert not Z.any()
+                assert np.all(R[~np.eye(4, dtype=bool)] != 0)
+            else:  # Table 1: the six pairings of different genera are filled; Table 2: 0 across genera
+                assert np.all(Z != 0) and not R.any()
+    top, center, bottom = blocks[1:]
+    assert np.all(t.Oz[np.ix_(top, center)] == 1)
+    assert np.all(t.Oz[np.ix_(center, bottom)] == 1)
+    assert np.all(t.Oz[np.ix_(top, bottom)] == 1)
+    text = format_ordering(t, "z", half=True)
+    for g in interlock.genus_names:
+        assert g in text.splitlines()[1]  # genus block headers
+
+
+def test_interlock_circulant_crossings(interlock):
+    """O^(z)[warp k, weft c] depends only on q = (c - k) mod 4: the warp's level at that column."""
+    t = interlock.compile(cells=(2, 2))
+    level = {}  # q -> (vs top, vs center, vs bottom)
+    warps = np.nonzero(t.genus == 0)[0]
+    for m in warps:
+        k = int(t.tow_index[m])
+        for gi in (1, 2, 3):
+            for n in np.nonzero(t.genus == gi)[0]:
+                q = (int(t.tow_index[n]) - k) % 4
+                level.setdefault((q, gi), set()).add(int(t.Oz[m, n]))
+    assert all(len(v) == 1 for v in level.values())
+    rel = {q: tuple(level[(q, gi)].pop() for gi in (1, 2, 3)) for q in range(4)}
+    assert rel == {0: (1, 1, 1),  # above the top weft
+                   1: (-1, 1, 1),  # between top and center
+                   2: (-1, -1, -1),  # below the bottom weft
+                   3: (-1, -1, 1)}  # between center and bottom
+
+
+def test_interlock_warp_traverses_thickness_once_per_period(interlock):
+    w = interlock.genus("warp")
+    z = genus_profile(w, "z")
+    s = (np.arange(2400) + 0.5) * w.period / 2400
+    zs = z(s)
+    sg = np.sign(zs)
+    assert int(np.sum(sg != np.roll(sg, 1))) == 2  # down through the mid-plane once, up once
+    top_surface = genus_profile(interlock.genus("top_weft"), "z").mean()
+    bottom_surface = genus_profile(interlock.genus("bottom_weft"), "z").mean()
+    assert zs.max() > top_surface and zs.min() < bottom_surface
+
+
+# ---------------------------------------------------------------------------------------------
+# triaxial braid
+
+
+@pytest.fixture(scope="module")
+def braid():
+    return textile_dsl.load("triaxial_braid")
+
+
+def test_braid_cell_consistent_with_bias_spacing(braid):
+    lx, ly = braid.cell
+    for g in braid.genera:
+        fr = genus_frame(g.direction)
+        for shift in ([lx, 0.0], [0.0, ly]):
+            steps = (np.asarray(shift) @ fr.n) / g.spacing
+            assert steps == pytest.approx(round(steps), abs=1e-6)  # whole tows
+    assert {round(genus_frame(g.direction).angle) for g in braid.genera} == {0, 60, -60}
+
+
+def test_braid_triple_points_stack_acyclically(braid):
+    t = braid.compile(cells=(2, 2))
+    gid = {str(n): i for i, n in enumerate(t.genus_names)}
+    axial = np.nonzero(t.genus == gid["axial"])[0]
+    triples = trapped = between = 0
+    for (m, n), xy in zip(t.crossings, t.crossing_xy):
+        gm, gn = t.genus[m], t.genus[n]
+        if {gm, gn} != {gid["plus"], gid["minus"]}:
+            continue
+        p, q = (m, n) if gm == gid["plus"] else (n, m)
+        on_axial = axial[np.abs(t.tow_offset[axial] - xy[1]) < 1e-6]
+        if len(on_axial):
+            a = on_axial[0]
+            triples += 1
+            # plus over axial over minus and plus over minus: a chain, no cycle
+            assert t.Oz[p, a] == 1 and t.Oz[a, q] == 1 and t.Oz[p, q] == 1
+            trapped += 1
+        else:
+            between += 1
+            assert t.Oz[q, p] == 1  # minus over plus between the axial tows (1/1 diamond)
+    assert triples > 0 and between > 0 and trapped == triples
+    rep = check_topology(t, rules=("stacking",))
+    assert rep.ok and rep.checked["stacking sets"] >= triples // 2
+
+
+def test_braid_bias_tows_interlace_one_over_one_under(braid):
+    t = braid.compile(cells=(3, 3))
+    gid = {str(n): i for i, n in enumerate(t.genus_names)}
+    n_checked = 0
+    for m in np.nonzero(t.genus == gid["plus"])[0]:
+        seq = []
+        for (a, b), xy in zip(t.crossings, t.crossing_xy):
+            if m not in (a, b):
+                continue
+            other = b if a == m else a
+            if t.genus[other] == gid["minus"]:
+                seq.append((float(xy @ t.tow_direction[m]), int(t.Oz[m, other])))
+        rel = [r for _, r in sorted(seq)]
+        assert all(a == -b for a, b in zip(rel, rel[1:]))  # over, under, over, ...
+        n_checked += len(rel) >= 3
+    assert n_checked > 0
