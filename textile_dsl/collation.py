@@ -186,6 +186,9 @@ class GenusCollation:
         Sections collated onto each point.
     curves : dict[str, ndarray]
         Systematic curves <v>_k.
+    curve_se : dict[str, ndarray]
+        Standard error of each <v>_k (bin standard deviation / sqrt(count)),
+        the sampling noise of the curve.
     input_curves : dict[str, ndarray]
         The genus' profiles evaluated at ``phi`` (the generator's input).
     sigma, zeta : dict[str, float]
@@ -209,6 +212,7 @@ class GenusCollation:
     ds: float
     counts: np.ndarray
     curves: dict = field(default_factory=dict)
+    curve_se: dict = field(default_factory=dict)
     input_curves: dict = field(default_factory=dict)
     sigma: dict = field(default_factory=dict)
     zeta: dict = field(default_factory=dict)
@@ -222,9 +226,16 @@ class GenusCollation:
     n_clipped: int = 0
     thickness: float = float("nan")
 
-    def curve_error(self, variable: str) -> float:
-        """max_k |<v>_k(output) - <v>_k(input)| over the reference period."""
-        return float(np.nanmax(np.abs(self.curves[variable] - self.input_curves[variable])))
+    def curve_error(self, variable: str, reference=None) -> float:
+        """max_k |<v>_k(output) - <v>_k(reference)| over the reference period (default: the input)."""
+        ref = self.input_curves[variable] if reference is None else reference
+        return float(np.nanmax(np.abs(self.curves[variable] - ref)))
+
+    def curve_bias(self, variable: str) -> float:
+        """RMS over the period of (output - input) with the sampling noise removed:
+        ``sqrt(max(0, mean((out - in)^2) - mean(se^2)))``."""
+        d2 = np.nanmean((self.curves[variable] - self.input_curves[variable]) ** 2)
+        return float(np.sqrt(max(0.0, d2 - np.nanmean(self.curve_se[variable] ** 2))))
 
     def to_dict(self) -> dict:
         def f(v):
@@ -236,7 +247,7 @@ class GenusCollation:
                 return {k: f(w) for k, w in v.items()}
             return v
         return {k: f(getattr(self, k)) for k in (
-            "genus", "period", "n_phi", "phi", "ds", "counts", "curves", "input_curves", "sigma", "zeta",
+            "genus", "period", "n_phi", "phi", "ds", "counts", "curves", "curve_se", "input_curves", "sigma", "zeta",
             "sigma_se", "zeta_se", "zeta_status", "specimen_sigma", "specimen_zeta", "n_sections",
             "n_clipped", "thickness")}
 
@@ -353,6 +364,9 @@ def collate(stats: SectionStats, topology, variables=VARIABLES, n_phi: int | dic
             curve = _fill_periodic(curve)
             dev = vals - periodic_interp(curve, u)
             gc.curves[v] = curve
+            with np.errstate(invalid="ignore", divide="ignore"):
+                gc.curve_se[v] = np.sqrt(np.bincount(b, weights=(vals - curve[b]) ** 2, minlength=nphi)
+                                         / np.maximum(counts - 1, 1) / np.maximum(counts, 1))
             gc.input_curves[v] = np.asarray(genus.profile(v)(phi), dtype=float)
             # RMSD, pooled and per specimen
             ss = np.bincount(spec_sel, weights=dev * dev, minlength=n_spec)

@@ -71,27 +71,40 @@ def comparison_rows(collation, arch, variables=None) -> list[dict]:
     return rows
 
 
-def curve_rows(collation, variables=LOCUS) -> list[dict]:
-    """Max deviation of the output systematic curves from the input, per genus, in tow thicknesses."""
+def curve_rows(collation, variables=LOCUS, trial=None) -> list[dict]:
+    """Deviation of the output systematic curves from the input, per genus, in tow thicknesses.
+
+    ``max_abs``: max over the period of |output - input|; ``max_se``: the largest
+    standard error of the output curve (its sampling noise); ``bias_rms``: the
+    noise-corrected RMS of output - input (:meth:`GenusCollation.curve_bias`);
+    ``max_vs_trial``: max |final - trial| when the trial collation of the same
+    ensemble is given (same random numbers, so the sampling noise largely cancels
+    and what is left is the effect of the corrections).
+    """
     rows = []
     for name, gc in collation.genera.items():
         for v in variables:
             if v not in gc.curves:
                 continue
             err = gc.curve_error(v)
-            rows.append({"genus": name, "variable": v, "max_abs": _f(err), "thickness": _f(gc.thickness),
-                         "relative_to_thickness": _f(err / gc.thickness)})
+            t = gc.thickness
+            row = {"genus": name, "variable": v, "max_abs": _f(err), "thickness": _f(t),
+                   "relative_to_thickness": _f(err / t), "max_se": _f(np.nanmax(gc.curve_se[v])),
+                   "bias_rms": _f(gc.curve_bias(v)), "max_vs_trial": None}
+            if trial is not None and name in trial.genera and v in trial.genera[name].curves:
+                row["max_vs_trial"] = _f(gc.curve_error(v, trial.genera[name].curves[v]))
+            rows.append(row)
     return rows
 
 
 def acceptance(collation, arch, sigma_tol: float, zeta_tol: float, curve_tol: float = 0.02,
-               variables=LOCUS) -> dict:
+               variables=LOCUS, trial=None) -> dict:
     """Pass/fail of every (genus, locus variable) against the tolerances (issue 5, section 6)."""
     rows = comparison_rows(collation, arch, variables)
     for r in rows:
         r["sigma_ok"] = r["sigma_err"] is not None and abs(r["sigma_err"]) <= sigma_tol
         r["zeta_ok"] = r["zeta_err"] is not None and abs(r["zeta_err"]) <= zeta_tol
-    crows = curve_rows(collation, variables)
+    crows = curve_rows(collation, variables, trial)
     for r in crows:
         r["ok"] = r["relative_to_thickness"] is not None and r["relative_to_thickness"] <= curve_tol
     ok = all(r["sigma_ok"] and r["zeta_ok"] for r in rows) and all(r["ok"] for r in crows)
@@ -134,12 +147,15 @@ def markdown_table(rows: list[dict], title: str | None = None) -> str:
 
 
 def _curves_md(crows) -> str:
-    out = ["| genus | variable | max abs(output - input) (mm) | tow thickness (mm) | relative | pass |",
-           "|---|---|---|---|---|---|"]
+    out = ["| genus | variable | tow thickness t (mm) | max abs(out - in) / t | max SE of curve / t | "
+           "noise-corrected RMS(out - in) / t | max abs(final - trial) / t | pass |",
+           "|---|---|---|---|---|---|---|---|"]
     for r in crows:
         ok = "yes" if r.get("ok", True) else "FAIL"
-        out.append(f"| {r['genus']} | {r['variable']} | {r['max_abs']:.4f} | {r['thickness']:.3f} | "
-                   f"{r['relative_to_thickness']:.2%} | {ok} |")
+        t = r["thickness"]
+        vt = "n/a" if r["max_vs_trial"] is None else f"{r['max_vs_trial'] / t:.2%}"
+        out.append(f"| {r['genus']} | {r['variable']} | {t:.3f} | {r['relative_to_thickness']:.2%} | "
+                   f"{r['max_se'] / t:.2%} | {r['bias_rms'] / t:.2%} | {vt} | {ok} |")
     return "\n".join(out) + "\n"
 
 
@@ -329,7 +345,7 @@ def write_report(out_dir, arch, runs: dict, study: dict | None = None, meta: dic
     for proc, run in runs.items():
         res, col, tcol = run["result"], run["collation"], run.get("trial")
         rows = comparison_rows(col, arch)
-        crows = curve_rows(col, [v for v in variables if v in col.variables])
+        crows = curve_rows(col, [v for v in variables if v in col.variables], tcol)
         trows = comparison_rows(tcol, arch) if tcol is not None else None
         figs = {}
         fc = out / f"curves_{proc}.png"

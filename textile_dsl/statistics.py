@@ -69,10 +69,10 @@ class SectionStats:
     npts : ndarray of int32
         Number of occupancy records in the section.
     clipped : ndarray of bool
-        The *nominal* section (profile centroid and width, widened by three
-        standard deviations of xi and of the half-width, and by one grid step)
-        reaches beyond the specimen along the grid line, so the boundary may cut
-        the realised section and bias its centroid and area.  The criterion uses
+        The *nominal* section (profile centroid and half-width, widened by one
+        standard deviation of xi) reaches beyond the specimen along the grid
+        line, so the boundary is likely to cut the realised section and bias its
+        centroid and area.  The criterion uses
         only the tow's nominal geometry, never the realised deviation, so leaving
         these sections out does not bias the statistics of the others.
     at_edge : ndarray of bool
@@ -252,7 +252,7 @@ def section_statistics(specimen, which: str = "occ", specimen_index: int = 0) ->
     step = np.where(s_ax == 0, dx, dy) / np.abs(d_ax)
     genus = np.asarray(topo.genus, dtype=np.int32)[s_tow]
     s_local = s - ph_t[s_tow]
-    clipped = _nominally_clipped(topo, genus, s_local, rho_k, s_ax, coord, nn, np.where(s_ax == 0, dy, dx))
+    clipped = _nominally_clipped(topo, genus, s_local, rho_k, s_ax, coord, nn)
     return SectionStats(
         specimen=np.full(nk, specimen_index, np.int32),
         tow=s_tow.astype(np.int32), genus=genus, line=s_line.astype(np.int32),
@@ -263,12 +263,12 @@ def section_statistics(specimen, which: str = "occ", specimen_index: int = 0) ->
     )
 
 
-def _nominally_clipped(topo, genus, s_local, rho_k, s_ax, coord, nn, step_across):
-    """Sections whose nominal extent (+ 3 sigma margins + one grid step) leaves the specimen."""
+def _nominally_clipped(topo, genus, s_local, rho_k, s_ax, coord, nn):
+    """Sections whose nominal extent (+ one sigma of xi) leaves the specimen."""
     lx, ly = (float(v) for v in topo.size)
     c = rho_k.copy()
     half = np.zeros(len(c))
-    margin = np.abs(step_across)
+    margin = np.zeros(len(c))
     for gi, g in enumerate(topo.architecture.genera):
         sel = genus == gi
         if not np.any(sel):
@@ -281,9 +281,8 @@ def _nominally_clipped(topo, genus, s_local, rho_k, s_ax, coord, nn, step_across
         w2 = np.sqrt(4 * a * ar / np.pi) / 2
         h2 = w2 / ar
         hw = np.sqrt((w2 * np.cos(th)) ** 2 + (h2 * np.sin(th)) ** 2)
-        rel = 0.5 * np.hypot(g.sigma("area") / a, g.sigma("aspect") / ar)
         half[sel] = hw
-        margin[sel] += 3.0 * g.sigma("xi") + 3.0 * hw * rel
+        margin[sel] += g.sigma("xi")
     # rho range of the specimen along the grid line (n has a positive cross-axis component)
     lo = np.where(s_ax == 0, coord * nn[:, 0] + np.minimum(0.0, ly * nn[:, 1]),
                   coord * nn[:, 1] + np.minimum(0.0, lx * nn[:, 0]))
