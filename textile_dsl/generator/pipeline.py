@@ -108,8 +108,9 @@ def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", ke
     ss, seed = _seed_of(rng)
     nt = topology.n_tows
     genus = np.asarray(topology.genus, dtype=np.int64)
-    Oz = np.asarray(topology.Oz, dtype=np.int8)
-    Orho = np.asarray(topology.Orho, dtype=np.int8)
+    # dense int8 arrays, or the compiler's lazy OrderingRules (same [m, n] array lookups)
+    Oz = topology.Oz.astype(np.int8, copy=False) if isinstance(topology.Oz, np.ndarray) else topology.Oz
+    Orho = topology.Orho.astype(np.int8, copy=False) if isinstance(topology.Orho, np.ndarray) else topology.Orho
     stats: dict = {"tows": nt, "grid": (g.nx, g.ny), "procedure": procedure}
 
     def report(stage, t):

@@ -1,0 +1,214 @@
+"""Unit tests of the generator steps on hand-built inputs: discretisation, edge retreat, z-ordering,
+cross-correlation, CLI."""
+
+import numpy as np
+import pytest
+
+from textile_dsl.generator.discretize import Records, discretize, ellipse_geometry
+from textile_dsl.generator.edge_retreat import edge_retreat
+from textile_dsl.generator.grid import make_grid
+from textile_dsl.generator.trial import Sections
+from textile_dsl.generator.zorder import zorder
+
+
+def _sections(centre, z, area, aspect, angle, nperp=1.0):
+    n = len(centre)
+    vals = np.array([np.zeros(n), z, area, aspect, angle], dtype=float)
+    return Sections(tow=np.arange(n, dtype=np.int32), row=np.zeros(n, np.int32), axis=np.zeros(n, np.int8),
+                    s=np.zeros(n), centre=np.asarray(centre, float), nperp=np.full(n, nperp), values=vals,
+                    deviation=np.zeros_like(vals))
+
+
+@pytest.mark.parametrize("angle,nperp", [(0.0, 1.0), (20.0, 1.0), (-35.0, 1.0), (0.0, 0.5), (10.0, 0.8660254)])
+def test_discretisation_is_area_conserving_and_follows_appendix_a(angle, nperp):
+    grid = make_grid((10.0, 10.0), spacing=0.1)
+    rng = np.random.default_rng(0)
+    m = 50
+    centre = 3.0 + rng.random(m)
+    area = 0.1 + 0.1 * rng.random(m)
+    aspect = 5 + 10 * rng.random(m)
+    sec = _sections(centre, np.zeros(m), area, aspect, np.full(m, angle), nperp)
+    rec = discretize(sec, grid, m)
+    # (2) discrete area equals A exactly
+    np.testing.assert_allclose(rec.section_area(), area, rtol=1e-12)
+    # (1) occupied points: every strip [j dy, (j+1) dy] the ellipse reaches, nothing else
+    U, H, k = ellipse_geometry(area, aspect, np.full(m, angle))
+    half = U / nperp
+    lo = np.floor((centre - half) / grid.dy)
+    hi = np.ceil((centre + half) / grid.dy) - 1
+    np.testing.assert_array_equal(rec.sec_col0, lo)
+    np.testing.assert_array_equal(rec.sec_col0 + rec.sec_count - 1, hi)
+    # the extremum lies in the last strip: nearer the last point's strip than the next point
+    y_last = (hi + 0.5) * grid.dy
+    assert np.all(np.abs(centre + half - y_last) <= 0.5 * grid.dy + 1e-12)
+    # the mid-line tilts with the orientation (positive angle lifts the +n end)
+    t0 = rec.sec_start
+    first_mid = 0.5 * (rec.zlo[t0] + rec.zhi[t0])
+    last = t0 + rec.sec_count - 1
+    last_mid = 0.5 * (rec.zlo[last] + rec.zhi[last])
+    assert np.all(np.sign(last_mid - first_mid) == np.sign(angle))
+    # half-thickness at the centre column close to the analytic chord
+    assert np.all(rec.zhi - rec.zlo <= 2 * H[rec.rec_sec] * (1 + 1e-9))
+
+
+def _records(secs, dc=0.1):
+    """Records from [(tow, row, col0, [(zlo, zhi), ...]), ...] for axis-0 tows."""
+    tow, i, j, lo, hi = [], [], [], [], []
+    st, sr, c0, cnt = [], [], [], []
+    for t, r, col0, iv in secs:
+        st.append(t), sr.append(r), c0.append(col0), cnt.append(len(iv))
+        for k, (a, b) in enumerate(iv):
+            tow.append(t), i.append(r), j.append(col0 + k), lo.append(a), hi.append(b)
+    S = len(st)
+    rec = Records(np.array(tow, np.int32), np.array(i, np.int32), np.array(j, np.int32), np.array(lo, float),
+                  np.array(hi, float), np.array(st, np.int32), np.array(sr, np.int32), np.zeros(S, np.int8),
+                  np.array(c0, np.int64), np.array(cnt, np.int64), np.ones(S), np.zeros(S))
+    rec._dc = np.full(S, dc)
+    rec.sec_area = rec.section_area()
+    return rec
+
+
+def test_edge_retreat_conditions_i_and_ii_and_area_dilation():
+    genus = np.array([0, 0])
+    Orho = np.array([[0, -1], [1, 0]], np.int8)  # tow 0 left of tow 1
+    secs = []
+    states = {0: "overlap", 1: "below", 2: "below", 3: "above", 4: "above", 5: "above"}
+    for r, st in states.items():
+        z0 = (0.0, 0.1)
+        z1 = {"overlap": (0.05, 0.15), "below": (0.2, 0.3), "above": (-0.3, -0.2)}[st]
+        secs.append((0, r, 0, [z0] * 6))  # columns 0..5
+        secs.append((1, r, 4, [z1] * 6))  # columns 4..9
+    rec = _records(secs)
+    area0 = rec.sec_area.copy()
+    out, abut, info = edge_retreat(rec, genus, Orho)
+    # rows 0 (i: overlap), 1 (ii: differs from row 0), 2 and 3 (ii: differ from each other) retreat
+    assert sorted(set(abut[:, 2].tolist())) == [0, 1, 2, 3]
+    assert np.all(abut[:, 3] == 5)  # c* = ceil((5 + 4) / 2)
+    assert np.all(abut[:, 0] == 0) and np.all(abut[:, 1] == 1)
+    for k in range(len(out.sec_count)):
+        t, r = out.sec_tow[k], out.sec_row[k]
+        c0, c1 = out.sec_col0[k], out.sec_col0[k] + out.sec_count[k] - 1
+        if r <= 3:
+            assert (c0, c1) == ((0, 5) if t == 0 else (5, 9))
+            s = out.sec_start[k] + (5 - c0)
+            assert out.zhi[s] - out.zlo[s] == 0.0  # the abutment facet has no thickness
+        else:
+            assert (c0, c1) == ((0, 5) if t == 0 else (4, 9))  # overhang kept: separated, same state
+    np.testing.assert_allclose(out.section_area(), area0, rtol=1e-12)
+    # the dilation decreases linearly from the retreated edge
+    k = [q for q in range(len(out.sec_count)) if out.sec_tow[q] == 0 and out.sec_row[q] == 0][0]
+    s0 = out.sec_start[k]
+    th = (out.zhi - out.zlo)[s0:s0 + 5]
+    assert np.all(np.diff(th) > 0)
+
+
+def test_zorder_sorts_restacks_and_keeps_lengths_and_centre_of_mass():
+    # tows 0, 1, 2 of genera 0, 1, 2: 0 above 1 above 2 (and 0 above 2)
+    Oz = np.array([[0, 1, 1], [-1, 0, 1], [-1, -1, 0]], np.int8)
+    genus = np.array([0, 1, 2])
+    lo = np.array([0.0, 0.5, 2.0])
+    hi = np.array([1.0, 1.5, 3.0])
+    key = np.zeros(3, np.int64)
+    nlo, nhi, info = zorder(lo, hi, np.arange(3), key, Oz, genus)
+    np.testing.assert_allclose(nhi - nlo, hi - lo, rtol=0, atol=1e-15)
+    assert nhi[2] == nlo[1] and nhi[1] == nlo[0]  # contiguous C < B < A
+    com = lambda a, b: np.sum(b * b - a * a) / 2 / np.sum(b - a)
+    assert com(nlo, nhi) == pytest.approx(com(lo, hi), abs=1e-14)
+    assert info["zorder_points"] == 1
+
+
+def test_zorder_same_genus_indeterminate_and_determined_pairs():
+    # tows 0, 1 genus 0; tow 2 genus 1; both 0 and 1 above 2: their order stays (0 below 1)
+    Oz = np.array([[0, 0, 1], [0, 0, 1], [-1, -1, 0]], np.int8)
+    genus = np.array([0, 0, 1])
+    lo = np.array([0.5, 1.6, 0.0])
+    hi = np.array([1.5, 2.0, 1.0])
+    nlo, nhi, _ = zorder(lo, hi, np.arange(3), np.zeros(3, np.int64), Oz, genus)
+    assert nhi[2] <= nlo[0] + 1e-15 and nhi[0] <= nlo[1] + 1e-15
+    np.testing.assert_allclose(nhi - nlo, hi - lo, atol=1e-15)
+    # 0 above 2 above 1: the same-genus pair is determined through tow 2, against current order
+    Oz2 = np.array([[0, 0, 1], [0, 0, -1], [-1, 1, 0]], np.int8)
+    lo = np.array([0.0, 0.2, 0.5])
+    hi = np.array([1.0, 1.2, 0.8])
+    nlo, nhi, _ = zorder(lo, hi, np.arange(3), np.zeros(3, np.int64), Oz2, genus)
+    assert nhi[1] == nlo[2] and nhi[2] == nlo[0]
+
+
+def test_zorder_points_independent_and_untouched_when_correct():
+    Oz = np.array([[0, 1], [-1, 0]], np.int8)
+    genus = np.array([0, 1])
+    # point 0: correct (0 above 1); point 1: wrong
+    lo = np.array([1.0, 0.0, 0.0, 0.5])
+    hi = np.array([2.0, 1.0, 1.0, 1.5])
+    tow = np.array([0, 1, 0, 1])
+    key = np.array([0, 0, 1, 1], np.int64)
+    nlo, nhi, info = zorder(lo, hi, tow, key, Oz, genus)
+    assert nlo[0] == 1.0 and nhi[1] == 1.0
+    assert nlo[2] == nhi[3]
+    assert info["zorder_points"] == 1 and info["zorder_records_moved"] == 2
+
+
+def _xcorr_data(coef, seeds):
+    from textile_dsl.api import load
+    from textile_dsl.generator.trial import tow_geometry, trial_sections
+    from textile_dsl.model import Correlation
+
+    arch = load("angle_interlock")
+    a, b = arch.genera[0].name, arch.genera[1].name
+    arch.correlations = [Correlation(a=a, b=b, variable="z", coefficient=coef)]
+    topo = arch.compile(cells=(1, 1))
+    grid = make_grid(topo.size)
+    lead, foll, allf, info = [], [], [], None
+    gi = {n: k for k, n in enumerate(topo.genus_names)}
+    for s in seeds:
+        sec, info = trial_sections(topo, grid, np.random.SeedSequence(s), procedure="cross-correlated")
+        starts = np.searchsorted(sec.tow, np.arange(topo.n_tows))
+        for (m, n), xy in zip(topo.crossings, topo.crossing_xy):
+            gm, gn = topo.genus[m], topo.genus[n]
+            if {gm, gn} != {gi[a], gi[b]}:
+                continue
+            la, fo = (m, n) if gm == gi[a] else (n, m)
+            ra = int(np.floor(xy[topo.tow_axis[la]] / grid.d(topo.tow_axis[la])))
+            rf = int(np.floor(xy[topo.tow_axis[fo]] / grid.d(topo.tow_axis[fo])))
+            lead.append(sec.deviation[1, starts[la] + ra])
+            foll.append(sec.deviation[1, starts[fo] + rf])
+        fol_tows = np.flatnonzero(np.asarray(topo.genus) == gi[b])
+        allf.append(np.concatenate([sec.deviation[1, sec.tow == t] for t in fol_tows]))
+    return np.array(lead), np.array(foll), np.concatenate(allf), info, topo.architecture.genus(b)
+
+
+def test_cross_correlated_deviations_correlate_at_crossovers_with_marginal_sigma_unchanged():
+    lead, foll, allf, info, gb = _xcorr_data(0.3, range(60))
+    assert info["correlated_tows"] > 0 and info["correlation_reduced"] == 0
+    r = np.corrcoef(lead, foll)[0, 1]
+    assert r == pytest.approx(0.3, abs=0.1)
+    assert np.sqrt(np.mean(allf ** 2)) == pytest.approx(gb.sigma("z"), rel=0.12)
+    # without the rule the correlation is absent
+    lead0, foll0, *_ = _xcorr_data(0.0, range(60))
+    assert abs(np.corrcoef(lead0, foll0)[0, 1]) < 0.12
+
+
+def test_infeasible_cross_correlation_is_reduced_and_reported():
+    *_, info, _ = _xcorr_data(0.95, range(2))
+    assert info["correlation_reduced"] > 0
+
+
+def test_cli_generate(tmp_path, capsys):
+    from textile_dsl.cli import main
+    from textile_dsl.formats.npz import load_arrays
+
+    p1, p2 = tmp_path / "a.npz", tmp_path / "sub" / "b.npz"
+    rc = main(["generate", "angle_interlock", "--cells", "1x1", "--grid", "60x30", "--seed", "3",
+               "--keep-trial", "-o", str(p1), "-o", str(p2)])
+    assert rc == 0
+    out = capsys.readouterr()
+    assert "16 tows" in out.out and "occupied points" in out.out and "corrections" in out.out
+    assert out.out.count("\n") == 1 and out.err == ""  # no bar when stderr is not a terminal
+    assert p1.read_bytes() == p2.read_bytes()
+    a = load_arrays(p1)
+    assert len(a["x"]) == 60 and len(a["y"]) == 30 and "trial_occ_tow" in a
+    rc = main(["generate", "angle_interlock", "--seed", "3", "-o", str(tmp_path / "bad.xyz")])
+    assert rc == 2 and not (tmp_path / "bad.xyz").exists()
+    assert main(["generate", "angle_interlock", "--spacing", "abc", "-o", str(p1)]) == 2
+    assert main(["generate", "angle_interlock", "--grid", "0x3", "-o", str(p1)]) == 2
+    assert main(["generate", "no_such_textile", "-o", str(p1)]) == 2
