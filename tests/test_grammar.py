@@ -318,3 +318,23 @@ def test_multiple_errors_type():
     with pytest.raises(MultipleDSLErrors) as info:
         parse_architecture(src)
     assert [e.span.line for e in info.value.errors] == [1, 2]
+
+
+def test_examples_in_language_doc_parse():
+    """Every complete textile in docs/language.md's code blocks is valid."""
+    from pathlib import Path
+
+    doc = Path(__file__).resolve().parents[1] / "docs" / "language.md"
+    if not doc.is_file():
+        pytest.skip("docs/language.md not in this tree")
+    blocks = re.findall(r"```\n(.*?)```", doc.read_text(), re.S)
+    sources = [b for b in blocks if re.search(r"^textile [A-Za-z_]\w* \{", b, re.M) and "NAME" not in b]
+    assert len(sources) >= 4
+    for src in sources:
+        assert parse_architecture(src, filename="language.md").genera
+
+
+def test_number_unit_without_space():
+    src = "textile t { cell 4mm x 4mm; thickness 300um; genus g { direction x; tows 2; section area 0.1mm2 aspect 10 } }"
+    arch = parse_architecture(src)
+    assert arch.cell == (4.0, 4.0) and arch.thickness == pytest.approx(0.3)
