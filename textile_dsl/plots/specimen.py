@@ -70,7 +70,7 @@ def _draw_top(ax, spec, occ, colors):
     # relief exaggerated so a tow's crimp is visible at the scale of a cell
     zr = np.nanmax(zf) - np.nanmin(zf) if has.any() else 1.0
     exag = 0.15 * min(spec.x[-1] - spec.x[0], spec.y[-1] - spec.y[0]) / max(zr, 1e-9)
-    shaded = ls.shade_rgb(rgb, zf, vert_exag=exag, dx=dx, dy=dy, blend_mode="soft", fraction=0.9)
+    shaded = ls.shade_rgb(rgb, zf, vert_exag=exag, dx=dx, dy=dy, blend_mode="soft", fraction=0.6)
     shaded[~has] = 1.0
     # tow edges: where the topmost tow changes between neighbours
     edge = np.zeros(top.shape, bool)
