@@ -301,3 +301,59 @@ def test_npz_and_json_round_trip(interlock, tmp_path):
     assert a["Oz"].shape == (t.n_tows, t.n_tows) and a["crossing_xy"].shape == (len(t.crossings), 2)
     data = json.loads((tmp_path / "t.json").read_text())
     assert data["format"] == "textile-dsl topology" and data["tow_names"][0] == "warp1"
+
+
+# ---------------------------------------------------------------------------------------------
+# property test: any two directions, any offsets and sizes
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+from textile_dsl.model import Architecture, Genus, Profile  # noqa: E402
+
+
+def _genus(name, angle, spacing, offset):
+    prof = {"area": Profile.constant("area", 0.1), "aspect": Profile.constant("aspect", 10.0)}
+    return Genus(name=name, direction=angle, tows=1, spacing=spacing, offset=offset, period=5.0, profiles=prof)
+
+
+@settings(max_examples=40, deadline=None)
+@given(a1=st.floats(-89.9, 90.0), a2=st.floats(-89.9, 90.0), s1=st.floats(0.7, 3.0), s2=st.floats(0.7, 3.0),
+       o1=st.floats(-5, 5), o2=st.floats(-5, 5), Lx=st.floats(1.0, 12.0), Ly=st.floats(1.0, 12.0))
+def test_enumeration_and_crossings_any_directions(a1, a2, s1, s2, o1, o2, Lx, Ly):
+    arch = Architecture(name="prop", cell=(Lx, Ly), thickness=1.0,
+                        genera=[_genus("a", a1, s1, o1), _genus("b", a2, s2, o2)],
+                        crossings=[CrossingRule(a="a", b="b", table=[[1, -1], [-1, 1]])])
+    t = compile_topology(arch, cells=(1, 1))
+    corners = np.array([[0, 0], [Lx, 0], [0, Ly], [Lx, Ly]])
+    eps = 1e-9 * max(Lx, Ly, 1.0)
+    for gi, g in enumerate(arch.genera):
+        fr = genus_frame(g.direction)
+        assert fr.d[fr.axis] > 0 and fr.n[1 - fr.axis] > 0
+        sel = t.genus == gi
+        np.testing.assert_allclose(t.tow_direction[sel], np.tile(fr.d, (sel.sum(), 1)))
+        r = corners @ fr.n
+        k = np.arange(-400, 400)
+        rho = g.offset + k * g.spacing
+        lo = rho >= r.min() - eps if fr.axis_aligned else rho > r.min() + eps
+        inside = lo & (rho < r.max() - eps)
+        np.testing.assert_array_equal(t.tow_index[sel], k[inside])
+    # crossings: every non-parallel pair whose lines meet in the closed rectangle, nothing else
+    parallel = abs(genus_frame(a1).d @ genus_frame(a2).n) < 1e-12
+    expect = set()
+    if not parallel:
+        for m in np.nonzero(t.genus == 0)[0]:
+            for n in np.nonzero(t.genus == 1)[0]:
+                p = np.linalg.solve([t.tow_normal[m], t.tow_normal[n]], [t.tow_offset[m], t.tow_offset[n]])
+                tol = 1e-7 * max(Lx, Ly)
+                if -tol <= p[0] <= Lx + tol and -tol <= p[1] <= Ly + tol:
+                    expect.add((int(m), int(n)))
+    got = {tuple(map(int, c)) for c in t.crossings}
+    # points within rounding of the boundary may go either way
+    for pair in expect ^ got:
+        m, n = pair
+        p = np.linalg.solve([t.tow_normal[m], t.tow_normal[n]], [t.tow_offset[m], t.tow_offset[n]])
+        assert min(abs(p[0]), abs(p[0] - Lx), abs(p[1]), abs(p[1] - Ly)) < 1e-6
+    np.testing.assert_array_equal(t.Oz, -t.Oz.T)
+    for m, n in t.crossings:
+        assert t.Oz[m, n] == arch.crossings[0].relation(t.tow_index[m], t.tow_index[n])

@@ -375,39 +375,61 @@ def _check_stacking(T: _Tows, report: CheckReport, grid_spacing: float | None) -
     key, tw = key[order], tw[order]
     pts, start, cnt = np.unique(key, return_index=True, return_counts=True)
     sel = cnt >= 3
-    sets: dict[tuple, list] = {}
-    for p, s0, c in zip(pts[sel], start[sel], cnt[sel]):
-        sets.setdefault(tuple(tw[s0:s0 + c].tolist()), []).append(p)
-    report.checked["stacking sets"] = len(sets)
+    pts, start, cnt = pts[sel], start[sel], cnt[sel]
+    n_sets = 0
     seen: set[frozenset] = set()
-    for S, plist in sets.items():
-        S_arr = np.asarray(S)
-        if len(np.unique(t.genus[S_arr])) < 2:
-            continue
-        mm, nn = np.meshgrid(S_arr, S_arr, indexing="ij")
-        sub = np.asarray(t.oz_pairs(mm, nn))
-        G = nx.DiGraph()
-        G.add_nodes_from(S)
-        a, b = np.nonzero(sub > 0)
-        G.add_edges_from(zip(S_arr[a].tolist(), S_arr[b].tolist()))
-        if nx.is_directed_acyclic_graph(G):
-            continue
-        cyc = [u for u, _ in nx.find_cycle(G)]
-        fs = frozenset(cyc)
-        if fs in seen:
-            continue
-        seen.add(fs)
-        pk = np.asarray(plist)
-        # all grid points where the cycle's tows overlap
-        where = [(float(x[p // len(y)]), float(y[p % len(y)])) for p in pk]
-        cx, cy = np.mean([w[0] for w in where]), np.mean([w[1] for w in where])
-        names = tuple(str(t.tow_names[u]) for u in cyc)
-        chain = " over ".join(names + (names[0],))
-        report.add(Finding(
-            "stacking", "error",
-            f"tows {', '.join(names)} overlap near ({cx:.3f}, {cy:.3f}) mm ({len(where)} grid points of "
-            f"{h:.3g} mm) but their O^(z) orderings form a cycle: {chain}",
-            names, [(float(cx), float(cy))], {"points": where, "grid": h}))
+    for c in np.unique(cnt):
+        # all multiply covered points with c tows: an (P, c) table of sorted tow indices
+        rows = cnt == c
+        P = start[rows][:, None] + np.arange(c)[None, :]
+        sets, inverse = np.unique(tw[P], axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        n_sets += len(sets)
+        cyclic = _cyclic_sets(t, sets)
+        for u in np.nonzero(cyclic)[0]:
+            S = sets[u]
+            sub = np.asarray(t.oz_pairs(S[:, None], S[None, :]))
+            G = nx.DiGraph()
+            G.add_nodes_from(S.tolist())
+            ea, eb = np.nonzero(sub > 0)
+            G.add_edges_from(zip(S[ea].tolist(), S[eb].tolist()))
+            cyc = [e[0] for e in nx.find_cycle(G)]
+            fs = frozenset(cyc)
+            if fs in seen:
+                continue
+            seen.add(fs)
+            pk = pts[rows][inverse == u]
+            where = np.stack([x[pk // len(y)], y[pk % len(y)]], axis=1)
+            cx, cy = where.mean(axis=0)
+            names = tuple(str(t.tow_names[v]) for v in cyc)
+            chain = " over ".join(names + (names[0],))
+            report.add(Finding(
+                "stacking", "error",
+                f"tows {', '.join(names)} overlap near ({cx:.3f}, {cy:.3f}) mm ({len(where)} grid points of "
+                f"{h:.3g} mm) but their O^(z) orderings form a cycle: {chain}",
+                names, [(float(cx), float(cy))], {"points": [tuple(map(float, w)) for w in where], "grid": h}))
+    report.checked["stacking sets"] = n_sets
+
+
+def _cyclic_sets(t: Topology, sets: np.ndarray) -> np.ndarray:
+    """For a batch (B, c) of tow sets: does the O^(z) "over" graph of each contain a cycle?
+
+    Vectorised Kahn elimination: c rounds of removing the tows nothing remaining is over.
+
+    Notes
+    -----
+    O(B c^3).
+    """
+    B, c = sets.shape
+    adj = np.asarray(t.oz_pairs(sets[:, :, None], sets[:, None, :])) > 0  # adj[b, i, j]: i over j
+    alive = np.ones((B, c), bool)
+    for _ in range(c):
+        indeg = np.einsum("bij,bi->bj", adj.astype(np.int32), alive.astype(np.int32))
+        free = alive & (indeg == 0)
+        if not free.any():
+            break
+        alive &= ~free
+    return alive.any(axis=1)
 
 
 # --------------------------------------------------------------------------------------------
@@ -439,11 +461,14 @@ def _check_geometry(T: _Tows, report: CheckReport, actual: dict) -> None:
     t = T.t
     cr = np.asarray(t.crossings, dtype=np.int64).reshape(-1, 2)
     xy = np.asarray(t.crossing_xy, dtype=float).reshape(-1, 2).copy()
-    for q, (m, n) in enumerate(cr):
-        key = (int(min(m, n)), int(max(m, n)))
-        if key in actual:
-            xy[q] = actual[key]
-    extra = [k for k in actual if not np.any((cr[:, 0] == k[0]) & (cr[:, 1] == k[1]))] if len(actual) else []
+    listed = set()
+    if actual:
+        for q, (m, n) in enumerate(cr.tolist()):
+            key = (min(m, n), max(m, n))
+            listed.add(key)
+            if key in actual:
+                xy[q] = actual[key]
+    extra = [k for k in actual if k not in listed]
     if extra:
         cr = np.concatenate([cr, np.asarray(extra, np.int64)])
         xy = np.concatenate([xy, np.asarray([actual[k] for k in extra])])
