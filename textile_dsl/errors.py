@@ -83,23 +83,53 @@ class DSLError(TextileError):
         where = f"{self.span}: " if self.span else ""
         return f"{where}{self.message}"
 
-    def format(self, color: bool = False) -> str:  # noqa: ARG002
-        head = f"{self.span}: {self.kind}: {self.message}" if self.span else f"{self.kind}: {self.message}"
+    def source_line(self) -> str | None:
+        """The text of the line the error points at (from ``source``, else read from ``span.file``)."""
+        if self.span is None:
+            return None
+        text = self.source
+        if text is None:
+            try:
+                import os
+
+                if os.path.isfile(self.span.file) and os.path.getsize(self.span.file) < 5_000_000:
+                    with open(self.span.file, encoding="utf-8", errors="replace") as fh:
+                        text = fh.read()
+            except OSError:
+                text = None
+        if text is None:
+            return None
+        src_lines = text.splitlines()
+        if 1 <= self.span.line <= len(src_lines):
+            return src_lines[self.span.line - 1]
+        return None
+
+    def format(self, color: bool = False) -> str:
+        """Render as ``file:line:col: error: message``, the source line, a caret underline and the hint.
+
+        A span over several lines is underlined to the end of its first line; tabs are shown as
+        single spaces so that the caret stays under the right column.  ``color`` adds ANSI colours.
+        """
+        red, bold, green, cyan, reset = ("\033[31m", "\033[1m", "\033[32m", "\033[36m", "\033[0m") if color \
+            else ("", "", "", "", "")
+        kind = f"{red}{self.kind}{reset}"
+        head = f"{bold}{self.span}{reset}: {kind}: {self.message}" if self.span else f"{kind}: {self.message}"
         lines = [head]
-        if self.span is not None and self.source is not None:
-            src_lines = self.source.splitlines()
-            if 1 <= self.span.line <= len(src_lines):
-                text = src_lines[self.span.line - 1].expandtabs(1)
-                lines.append("    " + text)
-                start = max(self.span.column, 1)
-                if self.span.end_line == self.span.line and self.span.end_column and self.span.end_column > start:
-                    width = self.span.end_column - start
-                else:
-                    width = 1
-                width = max(1, min(width, max(1, len(text) - start + 1)))
-                lines.append("    " + " " * (start - 1) + "^" * width)
+        text = self.source_line()
+        if text is not None:
+            text = text.expandtabs(1)
+            lines.append("    " + text)
+            start = max(self.span.column, 1)
+            if self.span.end_line == self.span.line and self.span.end_column and self.span.end_column > start:
+                width = self.span.end_column - start
+            elif self.span.end_line and self.span.end_line > self.span.line:
+                width = len(text.rstrip()) - start + 1
+            else:
+                width = 1
+            width = max(1, min(width, max(1, len(text) - start + 1)))
+            lines.append("    " + " " * (start - 1) + green + "^" * width + reset)
         if self.hint:
-            lines.append(f"  hint: {self.hint}")
+            lines.append(f"  {cyan}hint{reset}: {self.hint}")
         return "\n".join(lines)
 
 

@@ -202,6 +202,8 @@ def _describe_expected(expected) -> str:
             shown = ", ".join(DISPLAY.get(t, t) for t in present[:3])
             parts.append(f"a statement such as {shown}, ...")
             exp -= set(group)
+            if group is _GENUS_STATEMENTS:
+                exp -= {"AREA", "ASPECT", "ANGLE"}  # more items of a 'section': covered by the "..."
     units = [t for t in _UNITS if t in exp]
     if len(units) >= 3:
         parts.append("a unit (" + ", ".join(DISPLAY.get(t, t) for t in units[:4]) + ", ...)")
@@ -310,6 +312,14 @@ def _syntax_error(exc: UnexpectedInput, text: str, filename: str) -> DSLSyntaxEr
         close = difflib.get_close_matches(tok.value, words, n=1, cutoff=0.7)
         if close:
             hint = f"did you mean '{close[0]}'?"
+    if hint is None and tok.type in _TOP_STATEMENTS:
+        before = [t for t in tokens if t.start_pos is not None and tok.start_pos is not None
+                  and t.start_pos < tok.start_pos]
+        stack = _open_blocks(before)
+        if stack and stack[-1][0] == "genus":
+            _, gname, opener = stack[-1]
+            hint = (f"'{tok.value}' cannot appear inside a genus: is a '}}' missing to close genus '{gname}' "
+                    f"opened at {opener.line}:{opener.column}?")
     if hint is None and tok.type == "LBRACE" and prev is not None and prev.type in ("GENUS", "TEXTILE"):
         hint = f"'{prev.value}' needs a name before '{{'"
     if hint is None and tok.type == "NUMBER" and "X" in expected:
