@@ -214,3 +214,14 @@ def test_cli_compile_npz_json_show(tmp_path, capsys):
     assert "O^(z) (Eq. 1)" in text and "O^(rho) (Eq. 2)" in text and "≥" in text and "≤" in text
     assert main(["compile", "plain_weave"]) == 2  # nothing to do
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_geometry_uses_crossing_shifted_by_constant_xi():
+    # a constant xi of +1 mm moves every weft to x = 2, 4: the crossover z is read there
+    text = PLAIN.format(a=0.07, warp_extra="").replace(
+        "profile z [1.0: -0.07, 3.0: 0.07] }", "profile z [0.0: 0.07, 2.0: -0.07]; profile xi 1.0 }")
+    arch = textile_dsl.load(text)
+    rep = check_topology(arch.compile(cells=(1, 1)))
+    geo = rep.by_rule("geometry")
+    # the warp's z at x = 2 is 0 (between its knots): its sections clash with every weft
+    assert geo and all(abs(f.xy[0][0] - round(f.xy[0][0])) < 1e-9 and round(f.xy[0][0]) in (2, 4) for f in geo)

@@ -357,3 +357,18 @@ def test_enumeration_and_crossings_any_directions(a1, a2, s1, s2, o1, o2, Lx, Ly
     np.testing.assert_array_equal(t.Oz, -t.Oz.T)
     for m, n in t.crossings:
         assert t.Oz[m, n] == arch.crossings[0].relation(t.tow_index[m], t.tow_index[n])
+
+
+def test_tables_layout_and_lazy_summary(interlock):
+    from textile_dsl.tables import format_ordering
+
+    t = interlock.compile(cells=(1, 1))
+    lines = format_ordering(t, "z").splitlines()
+    row = next(line for line in lines if " top_weft1 " in line)
+    cells = row.split("|")[1].split()  # the warp block of row top_weft1
+    # entry (row n = top_weft1, column m = warp k) is '≥' when Z_warp >= Z_top_weft1
+    n = list(t.tow_names).index("top_weft1")
+    assert cells == ["≥" if t.Oz[m, n] == 1 else "≤" for m in range(4)]
+    lazy = compile_topology(interlock, cells=(1, 1), dense=False)
+    text = format_ordering(lazy, "z", max_tows=4)
+    assert "rows top_weft (4) x columns warp (4): crossing rule warp/top_weft (4x4 table)" in text

@@ -469,6 +469,17 @@ def _check_geometry(T: _Tows, report: CheckReport, actual: dict) -> None:
             if key in actual:
                 xy[q] = actual[key]
     extra = [k for k in actual if k not in listed]
+    # pairs not sampled (straight centrelines): the crossing of the lines shifted by a constant xi
+    const = np.array([p["xi"].points[0][1] if p["xi"].is_constant else 0.0 for p in T.prof])
+    if len(cr) and np.any(const != 0):
+        m, n = cr[:, 0], cr[:, 1]
+        nm, nn = t.tow_normal[m], t.tow_normal[n]
+        rm = t.tow_offset[m] + const[t.genus[m]]
+        rn = t.tow_offset[n] + const[t.genus[n]]
+        det = nm[:, 0] * nn[:, 1] - nm[:, 1] * nn[:, 0]
+        shifted = np.stack([(rm * nn[:, 1] - rn * nm[:, 1]) / det, (nm[:, 0] * rn - nn[:, 0] * rm) / det], axis=1)
+        use = np.array([(min(a, b), max(a, b)) not in actual for a, b in cr.tolist()])
+        xy[use] = shifted[use]
     if extra:
         cr = np.concatenate([cr, np.asarray(extra, np.int64)])
         xy = np.concatenate([xy, np.asarray([actual[k] for k in extra])])

@@ -117,6 +117,21 @@ def _summary(topo: Topology, which: str, blocks, ascii: bool) -> str:
     O = topo.Oz if which == "z" else topo.Orho
     ge, le = (">=", "<=") if ascii else ("≥", "≤")
     lines = []
+    if not isinstance(O, np.ndarray):  # lazy rules: describe each block, never count N_t^2 entries
+        arch = topo.architecture
+        for na, a0, a1 in blocks:
+            for nb, b0, b1 in blocks:
+                if which == "rho":
+                    what = "sign(rho_m - rho_n)" if na == nb else "0"
+                elif na == nb:
+                    what = "0"
+                else:
+                    found = arch.crossing_rule(nb, na)
+                    what = "0 (no rule)" if found is None else (
+                        f"crossing rule {found[0].a}/{found[0].b} "
+                        f"({len(found[0].table)}x{len(found[0].table[0])} table)")
+                lines.append(f"  rows {nb} ({b1 - b0}) x columns {na} ({a1 - a0}): {what}")
+        return "\n".join(lines)
     for na, a0, a1 in blocks:
         for nb, b0, b1 in blocks:
             if isinstance(O, np.ndarray):
