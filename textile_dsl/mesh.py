@@ -466,15 +466,16 @@ def build_mesh(spec: Specimen, *, min_thickness: float = 1e-4, smooth_edges: boo
     I = occ.i.astype(np.int64)
     J = occ.j.astype(np.int64)
 
-    # candidate cells: the up to 4 cells around every point
-    ci = (I[:, None] - np.array([1, 1, 0, 0])[None, :]).ravel()
-    cj = (J[:, None] - np.array([1, 0, 1, 0])[None, :]).ravel()
-    ct = np.repeat(T, 4)
-    ok = (ci >= 0) & (ci < nx - 1) & (cj >= 0) & (cj < ny - 1)
-    ckey = np.unique((ct[ok] * (nx - 1) + ci[ok]) * (ny - 1) + cj[ok])
-    c_t = ckey // ((nx - 1) * (ny - 1))
-    rem = ckey % ((nx - 1) * (ny - 1))
-    c_i, c_j = rem // (ny - 1), rem % (ny - 1)
+    # candidate cells (>= 3 occupied corners, so corner 00 or corner 11 is occupied): the cells whose
+    # lower-left corner is a point, plus those whose upper-right corner is a point and lower-left is not;
+    # no duplicates, no sort
+    ok_a = (I < nx - 1) & (J < ny - 1)
+    ok_b = (I >= 1) & (J >= 1)
+    b00 = np.where(ok_b, _lookup(pkey, (T * nx + I - 1) * ny + J - 1), 0)
+    ok_b &= b00 < 0
+    c_t = np.concatenate([T[ok_a], T[ok_b]])
+    c_i = np.concatenate([I[ok_a], I[ok_b] - 1])
+    c_j = np.concatenate([J[ok_a], J[ok_b] - 1])
     corner = np.stack([_lookup(pkey, (c_t * nx + c_i + di) * ny + c_j + dj) for di, dj in _CORNERS], axis=1)
     count = (corner >= 0).sum(axis=1)
     is_hex = count == 4
@@ -629,8 +630,9 @@ def _contact_sets(mesh: TowMesh, spec: Specimen, occ: Occupancy, pkey: np.ndarra
     f_pid.append(cp[zsel]); f_elem.append(ce[zsel])
     f_face.append(np.where(side_tow[zsel] == lower_tow[cp[zsel]], FACE_TOP, FACE_BOTTOM))
     # abutment: lateral boundary faces with both edge ends in the set
-    bnd = _boundary_edges(mesh)
     asel = ckind == CONTACT_ABUTMENT
+    ab_tows = np.unique(np.concatenate([pa[pkind == CONTACT_ABUTMENT], pb[pkind == CONTACT_ABUTMENT]]))
+    bnd = _boundary_edges(mesh, ab_tows) if asel.any() else np.zeros((mesh.n_elements, 4), bool)
     for k in range(4):
         # footprint edge k of the element polygon, in the element's own corner order
         ca, cb = _polygon_edge(mesh.elem_missing[ce], corners, k)
@@ -677,23 +679,38 @@ def _polygon_edge(missing: np.ndarray, corners: np.ndarray, k: int) -> tuple[np.
     return ra, rb
 
 
-def _boundary_edges(mesh: TowMesh) -> np.ndarray:
-    """(E, 4) bool: footprint edge k of element e is on its tow's footprint boundary."""
+def _boundary_edges(mesh: TowMesh, tows: np.ndarray | None = None) -> np.ndarray:
+    """(E, 4) bool: footprint edge k of element e is on its tow's footprint boundary.
+
+    With ``tows``, only elements of those tows are examined (the others get False).
+    An edge is on the boundary when no other element of the tow has it; edges
+    are keyed by their two point rows, which are unique per tow.
+    """
     E = mesh.n_elements
-    cr = mesh._corner_rows
+    out = np.zeros((E, 4), bool)
+    sel = np.arange(E) if tows is None else np.flatnonzero(np.isin(mesh.elem_tow, tows))
+    if len(sel) == 0:
+        return out
+    cr = mesh._corner_rows[sel]
+    miss = mesh.elem_missing[sel]
     ea, eb = [], []
     for k in range(4):
-        ra, rb = _polygon_edge(mesh.elem_missing, cr, k)
+        ra, rb = _polygon_edge(miss, cr, k)
         ea.append(ra); eb.append(rb)
     ra = np.stack(ea, 1); rb = np.stack(eb, 1)
     valid = (ra >= 0) & (rb >= 0)
-    lo, hi = np.minimum(ra, rb), np.maximum(ra, rb)
-    n = int(cr.max()) + 2 if cr.size else 1
-    key = np.where(valid, lo * n + hi, -1)
-    flat = key.ravel()
-    u, inv, cnt = np.unique(flat, return_inverse=True, return_counts=True)
-    once = (cnt[inv] == 1).reshape(E, 4)
-    return once & valid
+    n = int(mesh._corner_rows.max()) + 2
+    key = np.where(valid, np.minimum(ra, rb) * n + np.maximum(ra, rb), -1).ravel()
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    single = np.ones(len(ks), bool)
+    dup = ks[1:] == ks[:-1]
+    single[1:] &= ~dup
+    single[:-1] &= ~dup
+    once = np.empty(len(ks), bool)
+    once[order] = single
+    out[sel] = once.reshape(len(sel), 4) & valid
+    return out
 
 
 # ---------------------------------------------------------------------- step 7
