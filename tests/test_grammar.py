@@ -338,3 +338,48 @@ def test_number_unit_without_space():
     src = "textile t { cell 4mm x 4mm; thickness 300um; genus g { direction x; tows 2; section area 0.1mm2 aspect 10 } }"
     arch = parse_architecture(src)
     assert arch.cell == (4.0, 4.0) and arch.thickness == pytest.approx(0.3)
+
+
+ISSUE_ILLUSTRATION = """textile plain_weave {
+  cell 4.0 mm x 4.0 mm, thickness 0.3 mm
+  genus warp { direction x; tows 2 spacing 2.0; section area 0.12 aspect 10; profile z period 4.0 [0: 0.07, 2: -0.07] }
+  genus weft { direction y; tows 2 spacing 2.0; section area 0.12 aspect 10; profile z period 4.0 [0: -0.07, 2: 0.07] }
+  crossings warp/weft [[over, under], [under, over]]
+}
+"""
+
+BRIEF_BLOCK = """# comment
+textile brief {
+  units mm deg
+  cell 12 mm x 6 mm
+  thickness 1.2 mm
+  genus warp {
+    direction x
+    tows 4 spacing 1.5 mm offset 0.75 mm
+    period 12 mm phase 0 mm shift 3 mm
+    section area 0.6 mm2 aspect 10 angle 0 deg
+    profile z [0: 0.3, 3: 0.0, 6: -0.3, 9: 0.0]
+    profile xi 0.0
+    profile area period 6 mm [0: 0.6, 3: 0.55]
+    stochastic z sigma 0.034 mm zeta 3.65 mm
+  }
+  genus weft { direction y; tows 4; period 6 mm; section area 0.5 mm2 aspect 10 }
+  crossings warp/weft pattern matrix [[1, 0, 1, 0], [0, 1, 0, 1], [1, 0, 1, 0], [0, 1, 0, 1]]
+  correlation warp/weft z 0.5
+}
+"""
+
+
+def test_issue_and_brief_examples_parse():
+    arch = parse_architecture(ISSUE_ILLUSTRATION)
+    warp, weft = arch.genera
+    assert (warp.offset, warp.spacing, warp.period) == (0.0, 2.0, 4.0)
+    assert warp.profiles["z"].points == [(0.0, 0.07), (2.0, -0.07)]
+    arch = parse_architecture(BRIEF_BLOCK)
+    warp = arch.genus("warp")
+    assert (warp.tows, warp.spacing, warp.offset, warp.period, warp.shift) == (4, 1.5, 0.75, 12.0, 3.0)
+    assert warp.profiles["area"].period == 6.0 and warp.profiles["z"].period == 12.0
+    assert warp.profiles["area"](1.5) == pytest.approx(0.575) and warp.profiles["area"](7.5) == pytest.approx(0.575)
+    assert warp.stochastic["z"].sigma == 0.034 and warp.stochastic["z"].zeta == 3.65
+    assert arch.genus("weft").spacing == 3.0
+    assert arch.correlations[0].coefficient == 0.5
