@@ -212,3 +212,47 @@ def test_cli_generate(tmp_path, capsys):
     assert main(["generate", "angle_interlock", "--spacing", "abc", "-o", str(p1)]) == 2
     assert main(["generate", "angle_interlock", "--grid", "0x3", "-o", str(p1)]) == 2
     assert main(["generate", "no_such_textile", "-o", str(p1)]) == 2
+
+
+def test_smoothing_reduces_along_fibre_roughness_and_keeps_lengths(monkeypatch):
+    from textile_dsl.api import load
+    from textile_dsl.generator import pipeline
+
+    cap = {}
+    orig = pipeline.smooth_surfaces
+
+    def wrap(rec, sys_z, key, topology, grid, **kw):
+        cap["pre"] = (rec.tow.copy(), rec.i.copy(), rec.j.copy(), rec.zlo.copy(), rec.zhi.copy())
+        out = orig(rec, sys_z, key, topology, grid, **kw)
+        cap["post"] = (rec.zlo.copy(), rec.zhi.copy())
+        return out
+
+    monkeypatch.setattr(pipeline, "smooth_surfaces", wrap)
+    topo = load("angle_interlock").compile(cells=(1, 1))
+    pipeline.generate(topo, rng=5)
+    tow, i, j, lo0, hi0 = cap["pre"]
+    lo1, hi1 = cap["post"]
+    np.testing.assert_allclose(hi1 - lo1, hi0 - lo0, atol=1e-12)
+    ax = np.asarray(topo.tow_axis)[tow]
+    row, col = np.where(ax == 0, i, j), np.where(ax == 0, j, i)
+    key = (tow.astype(np.int64) * 10 ** 4 + col) * 10 ** 4 + row
+    o = np.argsort(key)
+    k = key[o]
+    ok = k[2:] - k[:-2] == 2  # three consecutive rows of one tow at one column
+
+    def rough(lo, hi):
+        m = (0.5 * (lo + hi))[o]
+        return np.abs(m[2:] - 2 * m[1:-1] + m[:-2])[ok].mean()
+
+    assert rough(lo1, hi1) < 0.6 * rough(lo0, hi0)
+
+
+def test_lazy_ordering_rules_give_the_same_specimen():
+    from textile_dsl.api import load
+    from textile_dsl.compiler import compile_topology
+    from textile_dsl.generator import generate
+
+    arch = load("angle_interlock")
+    dense = generate(compile_topology(arch, cells=(1, 1)), rng=3)
+    lazy = generate(compile_topology(arch, cells=(1, 1), dense=False), rng=3)
+    assert np.array_equal(dense.occ.zlo, lazy.occ.zlo) and np.array_equal(dense.contacts, lazy.contacts)

@@ -8,8 +8,8 @@ Steps, in this order (each a function of its own module):
 3. ``edge_retreat`` rho-ordering of same-genus tows + linear z-dilation restoring section areas;
 4. ``zorder``       z-ordering at multiply occupied points, contiguous re-stacking
                     (lengths and centre of mass unchanged);
-5. ``smoothing``    smoothing of the z corrections along the fibre direction, constrained so
-                    that no interpenetration or ordering error can be re-created;
+5. ``smoothing``    modified moving-box smoothing of the z surfaces along the fibre direction,
+                    constrained so that no interpenetration or ordering error can be re-created;
 6. ``verify``       final check: no interpenetration; O^(z) obeyed; contacts tagged.
 
 No step looks at architecture or genus names: everything comes from O^(z), O^(rho),
@@ -27,7 +27,7 @@ from ..specimen import CONTACT_ABUTMENT, CONTACT_Z, Occupancy, Specimen
 from .discretize import discretize
 from .edge_retreat import edge_retreat
 from .grid import make_grid
-from .smoothing import smooth_corrections
+from .smoothing import smooth_surfaces
 from .trial import trial_sections
 from .verify import check_occupancy
 from .zorder import group_points, size_classes, zorder
@@ -140,14 +140,14 @@ def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", ke
     # 4. z-ordering
     t = time.perf_counter()
     key = rec.i.astype(np.int64) * g.ny + rec.j
-    mid_before = 0.5 * (rec.zlo + rec.zhi)
     rec.zlo, rec.zhi, info = zorder(rec.zlo, rec.zhi, rec.tow, key, Oz, genus)
     stats.update(info)
     report("zorder", t)
-    # 5. smoothing of the corrections along the fibres (constrained)
+    # 5. smoothing of the z surfaces along the fibres (constrained)
     t = time.perf_counter()
     groups = group_points(key)
-    info = smooth_corrections(rec, mid_before, key, topology, g, groups=groups)
+    sys_z = (sec.values[1] - sec.deviation[1])[rec.rec_sec]
+    info = smooth_surfaces(rec, sys_z, key, topology, g, groups=groups)
     stats.update(info)
     report("smoothing", t)
     # 6. verification and contacts

@@ -1,22 +1,27 @@
-"""Step 5: smoothing of the z-ordering corrections along the fibre direction (Section 3.4(c)).
+"""Step 5: smoothing of the corrected z surfaces along the fibre direction (Section 3.4(c)).
 
-The z-ordering moves intervals rigidly at single grid points, which leaves steps in a
-tow's surfaces where a correction starts or ends.  We smooth the *correction*
-``delta = mid_after - mid_before`` of each tow's mid-surface with the moving box
-(±1, four recursions) along the tow's nominal fibre direction only — never across it,
-so transverse irregularities (fibre-fibre shear, Fig. 2(c)) stay.  The along-fibre
-neighbour of record (row r, column c) on row r±1 is at column ``c ± drift`` (drift = the
-nominal centreline's shift in columns per row: 0 for a tow along a grid axis,
-fractional for a bias tow, linearly interpolated).  Interval lengths are kept, so
-section areas are exactly unchanged, and where no correction was made delta is 0 and
-the surface is untouched.
+The Markov chain (grid-scale jumps) and the z-ordering (rigid point-wise moves, steps where
+a correction starts or ends) leave irregularities of a few grid spacings that fibres could
+not follow.  Each tow's mid-surface is smoothed with the modified moving box (±1, four
+recursions) along its nominal fibre direction only -- never across it, so transverse
+irregularities (fibre-fibre shear, Fig. 2(c)) stay.  The along-fibre neighbour of record
+(row r, column c) on row r±1 is at column ``c ± drift`` (drift = the nominal centreline's
+shift in columns per row: 0 for a tow along a grid axis, fractional for a bias tow,
+linearly interpolated); the box is truncated where a neighbour does not exist.  The box
+acts on ``mid - systematic z`` and, as in the modified moving box, the fluctuation is
+rescaled per tow so that its RMSD is conserved (the systematic curve is not flattened, the
+stochastic RMSD is not reduced).  Interval lengths are kept, so section areas are exactly
+unchanged.
 
 Constraint (no new interpenetration): at every multiply occupied grid point the
 pre-smoothing stacking (intervals sorted by z, non-overlapping after z-ordering) must
-still be non-overlapping in the same order after smoothing; at points where it is not,
-all records of the point are restored to their pre-smoothing values.  Since every
-pairwise Eq. (6) state at a point is then preserved (up to gaps becoming contacts or
-contacts opening), no ordering, interpenetration or overhang condition can be created.
+still be non-overlapping in the same order after smoothing.  At points where it is not,
+the smoothed intervals are re-corrected: runs of overlapping neighbours in that order
+are re-stacked contiguously (lengths and the run's centre of mass kept,
+:func:`restack_in_order`); if that ever failed, all records of the point would be
+restored to their pre-smoothing values.  Since every pairwise Eq. (6) state at a point
+is preserved (up to gaps closing into contacts or contacts opening), no ordering,
+interpenetration or overhang condition can be created.
 
 Notes
 -----
@@ -30,7 +35,7 @@ import numpy as np
 from .discretize import Records
 from .zorder import group_points, size_classes
 
-__all__ = ["smooth_corrections", "fibre_neighbours", "TOL"]
+__all__ = ["smooth_surfaces", "fibre_neighbours", "restack_in_order", "TOL"]
 
 TOL = 1e-12
 
@@ -97,65 +102,112 @@ def fibre_neighbours(rec: Records, topology, grid, which: np.ndarray | None = No
     return out
 
 
-def _active_records(rec: Records, delta: np.ndarray, topology, grid, reach: int):
-    """Records of sections within ``reach`` rows (same tow) of a section with a nonzero delta."""
-    nzs = rec.sec_count > 0
-    S = len(rec.sec_count)
-    has = np.zeros(S, bool)
-    if len(delta):
-        has[nzs] = np.add.reduceat((delta != 0).astype(np.int64), rec.sec_start[nzs]) > 0
-    nrows = max(grid.nx, grid.ny)
-    flag = np.zeros((topology.n_tows, nrows + 2 * reach), bool)
-    flag[rec.sec_tow[has], rec.sec_row[has] + reach] = True
-    grown = flag.copy()
-    for k in range(1, reach + 1):
-        grown[:, k:] |= flag[:, :-k]
-        grown[:, :-k] |= flag[:, k:]
-    act_sec = grown[rec.sec_tow, rec.sec_row + reach]
-    return np.flatnonzero(np.repeat(act_sec, rec.sec_count))
+def restack_in_order(lo: np.ndarray, hi: np.ndarray):
+    """Make (P, k) intervals, listed bottom to top, non-overlapping in that order.
+
+    Runs of consecutive overlapping intervals are merged into blocks (and blocks that then
+    overlap merge again, at most k - 1 times); each block is re-stacked contiguously with
+    its members' lengths and its centre of mass unchanged (as in Section 3.4(b)).
+    """
+    lo, hi = lo.copy(), hi.copy()
+    P, k = lo.shape
+    if k < 2 or P == 0:
+        return lo, hi
+    sep = np.ones((P, k - 1), bool)
+    ln = hi - lo
+    m1 = 0.5 * (hi * hi - lo * lo)
+    mid = 0.5 * (hi + lo)
+    cs = np.cumsum(ln, axis=1)
+    cs_ex = np.concatenate([np.zeros((P, 1)), cs[:, :-1]], axis=1)
+    rows = (np.arange(P) * k)[:, None]
+    for _ in range(k):
+        viol = hi[:, :-1] > lo[:, 1:] + TOL
+        if not viol.any():
+            break
+        sep &= ~viol
+        bid = np.concatenate([np.zeros((P, 1), np.int64), np.cumsum(sep, axis=1)], axis=1)
+        gid = (rows + bid).ravel()
+        n = P * k
+        L = np.bincount(gid, ln.ravel(), minlength=n)
+        M1 = np.bincount(gid, m1.ravel(), minlength=n)
+        cnt = np.bincount(gid, minlength=n)
+        mm = np.bincount(gid, mid.ravel(), minlength=n) / np.maximum(cnt, 1)
+        centre = np.where(L > 0, M1 / np.where(L > 0, L, 1.0), mm)
+        base = centre - 0.5 * L
+        off = np.full(n, np.inf)
+        np.minimum.at(off, gid, cs_ex.ravel())
+        multi = (cnt[gid] > 1).reshape(P, k)
+        new_lo = (base[gid] + (cs_ex.ravel() - off[gid])).reshape(P, k)
+        new_hi = (base[gid] + (cs.ravel() - off[gid])).reshape(P, k)
+        lo = np.where(multi, new_lo, lo)
+        hi = np.where(multi, new_hi, hi)
+    return lo, hi
 
 
-def smooth_corrections(rec: Records, mid_before: np.ndarray, key: np.ndarray, topology, grid,
-                       recursions: int = 4, groups=None):
-    """Smooth the z-ordering corrections of ``rec`` (in place) and restore invalid points.
+def smooth_surfaces(rec: Records, sys_z: np.ndarray, key: np.ndarray, topology, grid,
+                    recursions: int = 4, groups=None):
+    """Smooth the tows' mid-surfaces along the fibres (in place), then enforce the stacking order.
 
     Parameters
     ----------
+    rec : Records
+        The corrected records (after z-ordering).
+    sys_z : ndarray (R,)
+        Systematic z of each record's section (the genus profile, no deviation): the
+        modified moving box acts on ``mid - sys_z`` and conserves its RMSD per tow.
+    key : ndarray (R,)
+        Grid point of each record (``i * Ny + j``).
     groups : (order, starts, sizes), optional
         Records grouped by grid point (:func:`~.zorder.group_points` of ``key``).
 
     Returns
     -------
     dict
-        ``smoothing_points_restored``: grid points put back to their unsmoothed state.
+        Counters: points re-corrected, points restored, records changed.
     """
     mid = 0.5 * (rec.zlo + rec.zhi)
     half = 0.5 * (rec.zhi - rec.zlo)
-    delta = mid - mid_before
-    info = {"smoothing_points_restored": 0, "smoothing_records_changed": 0}
-    if not np.any(delta != 0):
+    info = {"smoothing_points_restored": 0, "smoothing_points_recorrected": 0, "smoothing_records_changed": 0}
+    if len(mid) == 0 or recursions <= 0:
         return info
-    act = _active_records(rec, delta, topology, grid, recursions)
-    nb = fibre_neighbours(rec, topology, grid, act)
+    nb = fibre_neighbours(rec, topology, grid)
     cnt = 1.0 + sum(g.astype(float) for *_, g in nb)
-    d = delta.copy()
+    res = mid - sys_z
+    d = res
     for _ in range(recursions):
-        acc = d[act]
+        acc = d.copy()
         for i0, i1, w0, w1, g in nb:
-            acc = acc + np.where(g, w0 * d[i0] + w1 * d[i1], 0.0)
-        d[act] = acc / cnt
-    new_mid = mid_before + d
+            acc += np.where(g, w0 * d[i0] + w1 * d[i1], 0.0)
+        d = acc / cnt
+    # modified moving box: per tow, rescale the fluctuation so that its RMSD is conserved
+    nt = topology.n_tows
+    n = np.bincount(rec.tow, minlength=nt).astype(float)
+    nn = np.maximum(n, 1.0)
+    m0 = np.bincount(rec.tow, res, minlength=nt) / nn
+    m1 = np.bincount(rec.tow, d, minlength=nt) / nn
+    v0 = np.bincount(rec.tow, (res - m0[rec.tow]) ** 2, minlength=nt) / nn
+    v1 = np.bincount(rec.tow, (d - m1[rec.tow]) ** 2, minlength=nt) / nn
+    scale = np.where(v1 > 0, np.sqrt(v0 / np.where(v1 > 0, v1, 1.0)), 1.0)
+    d = m1[rec.tow] + (d - m1[rec.tow]) * scale[rec.tow]
+    new_mid = sys_z + d
     lo_new, hi_new = new_mid - half, new_mid + half
-    # validity: the pre-smoothing stacking order must still hold at every point
+    # validity: the pre-smoothing stacking order must still hold at every point; where it does not,
+    # re-correct: re-stack the offending runs contiguously in that order (lengths and centre of
+    # mass of each run kept); restore the point only if that fails
     order, starts, sizes = group_points(key) if groups is None else groups
-    restored = 0
+    restored = recorrected = 0
     for k, I in size_classes(order, starts, sizes, rec.zlo + 1e-6 * rec.zhi):
         bad = np.any(hi_new[I[:, :-1]] > lo_new[I[:, 1:]] + TOL, axis=1)
-        if bad.any():
-            sel = I[bad].ravel()
-            lo_new[sel] = rec.zlo[sel]
-            hi_new[sel] = rec.zhi[sel]
-            restored += int(bad.sum())
+        if not bad.any():
+            continue
+        Ib = I[bad]
+        lo_b, hi_b = restack_in_order(lo_new[Ib], hi_new[Ib])
+        still = np.any(hi_b[:, :-1] > lo_b[:, 1:] + TOL, axis=1)
+        lo_b[still], hi_b[still] = rec.zlo[Ib[still]], rec.zhi[Ib[still]]
+        lo_new[Ib], hi_new[Ib] = lo_b, hi_b
+        recorrected += int((~still).sum())
+        restored += int(still.sum())
+    info["smoothing_points_recorrected"] = recorrected
     info["smoothing_points_restored"] = restored
     info["smoothing_records_changed"] = int(np.count_nonzero((lo_new != rec.zlo) | (hi_new != rec.zhi)))
     rec.zlo, rec.zhi = lo_new, hi_new
