@@ -48,6 +48,28 @@ _GENUS_STATEMENTS = ("DIRECTION", "TOWS", "SPACING", "OFFSET", "PERIOD", "PHASE"
                      "SECTION", "PROFILE", "STOCHASTIC")
 _UNITS = ("MM", "UM", "MM2", "UM2", "DEG", "RAD")
 _PUNCT_ORDER = ("SEMICOLON", "RBRACE", "RBRACKET", "COMMA", "COLON", "SLASH", "LBRACE", "LBRACKET")
+#: The form of each statement, shown as a hint for an error inside it.
+_FORMS = {
+    "TEXTILE": "'textile <name> { ... }'",
+    "UNITS": "'units mm deg' (mm or um, deg or rad, mm2 or um2)",
+    "CELL": "'cell <lx> x <ly>', e.g. 'cell 4 mm x 4 mm'",
+    "THICKNESS": "'thickness <t>', e.g. 'thickness 0.3 mm'",
+    "GENUS": "'genus <name> { direction ...; tows ...; ... }'",
+    "DIRECTION": "'direction x', 'direction y' or 'direction <angle>', e.g. 'direction 60 deg'",
+    "TOWS": "'tows <n>', e.g. 'tows 4'",
+    "SPACING": "'spacing <s>', e.g. 'spacing 1.5 mm'",
+    "OFFSET": "'offset <rho>', e.g. 'offset 0.75 mm'",
+    "PERIOD": "'period <p>', e.g. 'period 12 mm'",
+    "PHASE": "'phase <f>', e.g. 'phase 0 mm'",
+    "SHIFT": "'shift <d>', e.g. 'shift 3 mm'",
+    "PHASES": "'phases [<f0>, <f1>, ...] <unit>', e.g. 'phases [0, 3, 9, 6] mm'",
+    "SECTION": "'section area <a> aspect <ar> angle <theta>', e.g. 'section area 0.12 mm2 aspect 10'",
+    "PROFILE": "'profile <variable> [period <p>] [<s>: <value>, ...]' or 'profile <variable> <value>', "
+               "e.g. 'profile z [0: 0.1, 2: -0.1]'",
+    "STOCHASTIC": "'stochastic <variable> sigma <s> zeta <z>', e.g. 'stochastic z sigma 0.034 mm zeta 3.65 mm'",
+    "CROSSINGS": "'crossings A/B [[over, under], ...]', 'crossings A over B' or 'crossings A/B pattern plain'",
+    "CORRELATION": "'correlation A/B <variable> <coefficient>', e.g. 'correlation warp/weft z 0.5'",
+}
 #: Words people write for units the language does not have.
 _UNIT_LIKE = {"m", "cm", "nm", "in", "inch", "inches", "ft", "mil", "micron", "microns", "mum", "degree",
               "degrees", "radian", "radians", "grad", "mm^2", "mmsq", "sqmm", "mm3", "um3", "km"}
@@ -322,8 +344,11 @@ def _syntax_error(exc: UnexpectedInput, text: str, filename: str) -> DSLSyntaxEr
                     f"opened at {opener.line}:{opener.column}?")
     if hint is None and tok.type == "LBRACE" and prev is not None and prev.type in ("GENUS", "TEXTILE"):
         hint = f"'{prev.value}' needs a name before '{{'"
-    if hint is None and tok.type == "NUMBER" and "X" in expected:
-        hint = "the cell is written 'cell LX x LY', e.g. 'cell 4 mm x 4 mm'"
+    if hint is None and "RBRACE" not in expected:  # inside a statement: show the statement's form
+        kw = next((t for t in reversed(tokens) if t.type in _FORMS and t.start_pos is not None
+                   and tok.start_pos is not None and t.start_pos < tok.start_pos), None)
+        if kw is not None:
+            hint = f"the form is {_FORMS[kw.type]}"
     where = f" after {prev.value}" if prev is not None else " at the start of the file"
     msg = f"expected {_describe_expected(expected)}{where}, found {_describe_token(tok)}"
     return DSLSyntaxError(msg, span, hint=hint, source=text)
