@@ -631,14 +631,15 @@ class _Checker:
             rows, cols = len(table), len(table[0])
             ga, gb = genera.get(node.a.text), genera.get(node.b.text)
             where = node.table or node.pattern or node
+            what = f"crossing table (pattern {pattern_text})" if pattern_text else "crossing table"
             if ga is not None and _axis_aligned(ga.direction) and ga.tows % rows:
-                self.error(f"crossing table {node.a.text}/{node.b.text} has {rows} rows but genus '{node.a.text}' has "
+                self.error(f"{what} {node.a.text}/{node.b.text} has {rows} rows but genus '{node.a.text}' has "
                            f"{ga.tows} tows per cell", where.span,
                            f"rows are indexed by {node.a.text}'s tow index mod {rows}: its tows per cell must be a "
                            f"multiple of {rows}")
                 continue
             if gb is not None and _axis_aligned(gb.direction) and gb.tows % cols:
-                self.error(f"crossing table {node.a.text}/{node.b.text} has {cols} columns but genus '{node.b.text}' "
+                self.error(f"{what} {node.a.text}/{node.b.text} has {cols} columns but genus '{node.b.text}' "
                            f"has {gb.tows} tows per cell", where.span,
                            f"columns are indexed by {node.b.text}'s tow index mod {cols}: its tows per cell must be a "
                            f"multiple of {cols}")
