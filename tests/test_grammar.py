@@ -383,3 +383,12 @@ def test_issue_and_brief_examples_parse():
     assert warp.stochastic["z"].sigma == 0.034 and warp.stochastic["z"].zeta == 3.65
     assert arch.genus("weft").spacing == 3.0
     assert arch.correlations[0].coefficient == 0.5
+
+
+@pytest.mark.parametrize("angle", [0.0, 90.0, 45.0, -45.0, 60.0, -60.0, 30.0, -89.0, 10.0])
+def test_validator_uses_the_compilers_normal_convention(angle):
+    """The periodicity checks of bias crossing tables need the same n (rho-axis) as the compiler."""
+    compiler = pytest.importorskip("textile_dsl.compiler")
+    from textile_dsl.validate import _normal
+
+    assert np.allclose(_normal(angle), compiler.genus_frame(angle).n)
