@@ -209,6 +209,11 @@ def _describe_token(tok: Token) -> str:
     return f"'{tok.value}'"
 
 
+def _shown(tok: Token) -> str:
+    """A token as quoted in "after ..." (numbers and names bare, keywords and punctuation quoted)."""
+    return str(tok.value) if tok.type in ("NUMBER", "NAME") else f"'{tok.value}'"
+
+
 def _describe_expected(expected) -> str:
     """Turn a set of terminal names into a readable list, collapsing long sets."""
     exp = set(expected)
@@ -308,7 +313,7 @@ def _syntax_error(exc: UnexpectedInput, text: str, filename: str) -> DSLSyntaxEr
             msg = (f"unexpected end of file: '}}' missing to close {what} opened at "
                    f"{opener.line}:{opener.column}")
             return DSLSyntaxError(msg, span, hint="every '{' needs a matching '}'", source=text)
-        after = f" after {last.value}" if last is not None else ""
+        after = f" after {_shown(last)}" if last is not None else ""
         return DSLSyntaxError(f"unexpected end of file: expected {_describe_expected(expected)}{after}",
                               span, source=text)
 
@@ -349,7 +354,7 @@ def _syntax_error(exc: UnexpectedInput, text: str, filename: str) -> DSLSyntaxEr
                    and tok.start_pos is not None and t.start_pos < tok.start_pos), None)
         if kw is not None:
             hint = f"the form is {_FORMS[kw.type]}"
-    where = f" after {prev.value}" if prev is not None else " at the start of the file"
+    where = f" after {_shown(prev)}" if prev is not None else " at the start of the file"
     msg = f"expected {_describe_expected(expected)}{where}, found {_describe_token(tok)}"
     return DSLSyntaxError(msg, span, hint=hint, source=text)
 
