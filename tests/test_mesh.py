@@ -141,6 +141,26 @@ def test_contact_sets():
         assert len(f) == len(spec.x) - 1 and np.all(f[:, 1] >= 3)
 
 
+def test_zero_length_abutments_become_facing_edge_sets():
+    """The generator marks an abutment by zero-length intervals of both tows at the common point."""
+    spec = synthetic_specimen()
+    occ = spec.occ
+    shared = (occ.tow <= 1) & np.isclose(spec.y[occ.j], 2.6)
+    zlo = np.where(shared, occ.zhi, occ.zlo)
+    s2 = Specimen(spec.topology, spec.x, spec.y, Occupancy(occ.tow, occ.i, occ.j, zlo, occ.zhi),
+                  contacts=spec.contacts)
+    m = build_mesh(s2)
+    assert m.dropped_points == shared.sum()
+    ab = m.node_sets["AB_warp1_warp2"]
+    # each tow's nodes on its own last meshed grid line facing the other: y = 2.5 (warp1), 2.7 (warp2)
+    np.testing.assert_allclose(np.sort(np.unique(np.round(m.points[ab, 1], 9))), [2.5, 2.7])
+    assert set(m.node_tow[ab[np.isclose(m.points[ab, 1], 2.5)]]) == {0}
+    assert set(m.node_tow[ab[np.isclose(m.points[ab, 1], 2.7)]]) == {1}
+    for side, face in (("warp1", 5), ("warp2", 3)):
+        f = m.face_sets[f"AB_warp1_warp2_ON_{side}"]
+        assert len(f) == len(spec.x) - 1 and np.all(f[:, 1] == face)
+
+
 def _perimeter(m):
     from textile_dsl.mesh import _boundary_edges, _polygon_edge
 

@@ -545,6 +545,22 @@ def _contact_sets(mesh: TowMesh, spec: Specimen, occ: Occupancy, pkey: np.ndarra
     a, b, ci, cj, kind = c.T
     ra = _lookup(pkey, (a * nx + ci) * ny + cj)
     rb = _lookup(pkey, (b * nx + ci) * ny + cj)
+    # The generator marks an abutment with zero-length intervals of both tows at the common grid
+    # point, and such points are not meshed: use each tow's nearest meshed point on the same
+    # section row instead (its lateral edge facing the other tow, one or two grid steps away).
+    axis = np.asarray(spec.topology.tow_axis, np.int64)
+    for r, t in ((ra, a), (rb, b)):
+        for d in (1, -1, 2, -2):
+            miss = (r < 0) & (kind == CONTACT_ABUTMENT)
+            if not miss.any():
+                break
+            ti, tj = ci[miss].copy(), cj[miss].copy()
+            along_j = axis[t[miss]] == 0
+            tj = np.where(along_j, tj + d, tj)
+            ti = np.where(along_j, ti, ti + d)
+            okq = (ti >= 0) & (ti < nx) & (tj >= 0) & (tj < ny)
+            found = np.where(okq, _lookup(pkey, (t[miss] * nx + ti) * ny + tj), -1)
+            r[np.flatnonzero(miss)] = found
     ok = (ra >= 0) & (rb >= 0) & np.isin(kind, list(CONTACT_PREFIX))
     a, b, ci, cj, kind, ra, rb = (v[ok] for v in (a, b, ci, cj, kind, ra, rb))
     if len(a) == 0:
