@@ -231,3 +231,22 @@ def test_braid_bias_tows_interlace_one_over_one_under(braid):
         assert all(a == -b for a, b in zip(rel, rel[1:]))  # over, under, over, ...
         n_checked += len(rel) >= 3
     assert n_checked > 0
+
+
+@pytest.mark.parametrize("name", ["angle_interlock", "triaxial_braid"])
+def test_nominal_sections_never_interpenetrate(name):
+    """Stricter than the crossover test: sections compared at every grid point two genera share."""
+    t = textile_dsl.load(name).compile(cells=(2, 2))
+    rep = check_topology(t, rules=("sections",), grid_spacing=0.05)
+    assert rep.checked["section pairs"] > 1000
+    assert not rep.warnings, rep.format()
+
+
+def test_plain_weave_sections_touch_slightly():
+    """The plain weave's linear z profiles let the sections overlap slightly off the crossover
+    centre (warnings, by ~0.01 mm, less than a tenth of the tow height)."""
+    t = textile_dsl.load("plain_weave").compile(cells=(1, 1))
+    rep = check_topology(t, rules=("sections",), grid_spacing=0.05)
+    assert rep.ok and len(rep.warnings) == 4  # one per crossover
+    h = section_height(0.12, 10.0)
+    assert all(0 < w.data["max"] < 0.1 * h for w in rep.warnings)

@@ -15,7 +15,9 @@ Four rules are checked (``docs/topology.md``):
    ``2 sqrt(A / (pi ar))`` must put the tows in the order O^(z) declares.  Wrong centroid order, or
    surfaces interpenetrating by more than :data:`CLASH_FRACTION` of the thinner tow's height, is an
    error; smaller interpenetration (more than :data:`TOUCH_TOL`) is a warning.  The same test is
-   applied along the overlap of parallel stacked tows of different genera.
+   applied along the overlap of parallel stacked tows of different genera.  The opt-in rule
+   ``"sections"`` compares the nominal elliptical sections at every grid point two tows share
+   (warnings).
 4. **Array sanity**: O^(z), O^(rho) antisymmetric with entries in {-1, 0, 1}; O^(z) zero within a
    genus (Eq. 1), O^(rho) zero across genera and ``sign(rho_m - rho_n)`` within one (Eq. 2); every
    listed crossing joins two genera and is ordered.
@@ -49,7 +51,7 @@ _CHUNK = 2_000_000
 class Finding:
     """One violation (error) or doubtful spot (warning)."""
 
-    rule: str  # "one-crossover", "same-genus", "stacking", "geometry", "stacked-geometry", "arrays"
+    rule: str  # "one-crossover", "same-genus", "stacking", "geometry", "stacked-geometry", "sections", "arrays"
     severity: str  # "error" | "warning"
     message: str
     tows: tuple[str, ...] = ()
@@ -363,12 +365,7 @@ def _check_stacking(T: _Tows, report: CheckReport, grid_spacing: float | None) -
     if t.n_tows < 3:
         report.checked["stacking sets"] = 0
         return
-    wmin = min(float(section_width(min(v for _, v in p["area"].points), max(v for _, v in p["aspect"].points)))
-               for p in T.prof)
-    h = grid_spacing or max(wmin / 8.0, 1e-3)
-    npts = (t.size[0] / h) * (t.size[1] / h)
-    if npts > GRID_POINT_LIMIT:
-        h *= float(np.sqrt(npts / GRID_POINT_LIMIT))
+    h = _grid_spacing(T, grid_spacing)
     x, y, tw, ii, jj = _footprints(T, h)
     key = ii * len(y) + jj
     order = np.lexsort((tw, key))
@@ -529,6 +526,64 @@ def _check_geometry(T: _Tows, report: CheckReport, actual: dict) -> None:
                    f"where they overlap (worst of {int(np.sum(gap < -TOUCH_TOL))} samples) at")
 
 
+def _grid_spacing(T: _Tows, grid_spacing: float | None) -> float:
+    t = T.t
+    wmin = min(float(section_width(min(v for _, v in p["area"].points), max(v for _, v in p["aspect"].points)))
+               for p in T.prof)
+    h = grid_spacing or max(wmin / 8.0, 1e-3)
+    npts = (t.size[0] / h) * (t.size[1] / h)
+    if npts > GRID_POINT_LIMIT:
+        h *= float(np.sqrt(npts / GRID_POINT_LIMIT))
+    return h
+
+
+def _check_sections(T: _Tows, report: CheckReport, grid_spacing: float | None) -> None:
+    """Opt-in rule "sections": nominal elliptical sections of differently-genus tows, evaluated at
+    every grid point both cover, must not interpenetrate against O^(z) (warnings, one per pair)."""
+    t = T.t
+    h = _grid_spacing(T, grid_spacing)
+    x, y, tw, ii, jj = _footprints(T, h)
+    P = np.stack([x[ii], y[jj]], axis=1)
+    s = np.einsum("ij,ij->i", P, t.tow_direction[tw])
+    r = np.einsum("ij,ij->i", P, t.tow_normal[tw]) - t.tow_offset[tw] - T.var("xi", tw, s)
+    A, ar = T.var("area", tw, s), T.var("aspect", tw, s)
+    f = np.sqrt(np.clip(1.0 - (2.0 * r / section_width(A, ar)) ** 2, 0.0, 1.0))
+    zc, half = T.var("z", tw, s), 0.5 * section_height(A, ar) * f
+    zlo, zhi = zc - half, zc + half
+    key = ii * len(y) + jj
+    order = np.argsort(key, kind="stable")
+    key, tw, zlo, zhi, P = key[order], tw[order], zlo[order], zhi[order], P[order]
+    _, start, cnt = np.unique(key, return_index=True, return_counts=True)
+    worst: dict[tuple[int, int], tuple[float, int, np.ndarray]] = {}
+    n_pairs = 0
+    for c in np.unique(cnt[cnt >= 2]):
+        base = start[cnt == c]
+        ia, ib = np.triu_indices(int(c), 1)
+        a = (base[:, None] + ia[None, :]).ravel()
+        b = (base[:, None] + ib[None, :]).ravel()
+        rel = np.asarray(t.oz_pairs(tw[a], tw[b])).astype(int)
+        sel = rel != 0
+        a, b, rel = a[sel], b[sel], rel[sel]
+        n_pairs += len(a)
+        up, lo = np.where(rel > 0, a, b), np.where(rel > 0, b, a)
+        ov = zhi[lo] - zlo[up]
+        bad = ov > TOUCH_TOL
+        for u, l, o, q in zip(tw[up[bad]], tw[lo[bad]], ov[bad], up[bad]):
+            k = (int(u), int(l))
+            w = worst.get(k)
+            if w is None:
+                worst[k] = (float(o), 1, P[q])
+            else:
+                worst[k] = (max(w[0], float(o)), w[1] + 1, P[q] if o > w[0] else w[2])
+    report.checked["section pairs"] = n_pairs
+    for (u, l), (o, nbad, p) in sorted(worst.items()):
+        names = (str(t.tow_names[u]), str(t.tow_names[l]))
+        report.add(Finding("sections", "warning",
+                           f"{names[0]} over {names[1]}: their nominal elliptical sections interpenetrate at "
+                           f"{nbad} grid points of {h:.3g} mm, by up to {o:.4f} mm near {_pt(p)} mm",
+                           names, [tuple(map(float, p))], {"max": o, "points": nbad, "grid": h}))
+
+
 # --------------------------------------------------------------------------------------------
 # rule 4: arrays
 
@@ -585,7 +640,10 @@ def check_topology(topo: Topology, grid_spacing: float | None = None,
         Grid (mm) for the stacking test; default an eighth of the narrowest tow width, coarsened
         to at most :data:`GRID_POINT_LIMIT` points.
     rules : tuple of str
-        Subset of ``("arrays", "crossover", "stacking", "geometry")``.
+        Subset of ``("arrays", "crossover", "stacking", "geometry")``, plus the opt-in
+        ``"sections"``: nominal elliptical sections compared at every grid point two tows of
+        different genera both cover (warnings only; stricter than rule 3, which looks at the
+        crossover points).
 
     Returns
     -------
@@ -606,6 +664,8 @@ def check_topology(topo: Topology, grid_spacing: float | None = None,
         _check_stacking(T, report, grid_spacing)
     if "geometry" in rules:
         _check_geometry(T, report, actual)
+    if "sections" in rules:
+        _check_sections(T, report, grid_spacing)
     return report
 
 

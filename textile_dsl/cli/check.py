@@ -28,6 +28,8 @@ def register(subparsers) -> None:
     add_specimen_size_args(p)
     p.add_argument("--grid-spacing", type=float, default=None, metavar="MM",
                    help="grid of the stacking test (default: 1/8 of the narrowest tow width)")
+    p.add_argument("--sections", action="store_true",
+                   help="also compare the nominal elliptical sections at every shared grid point (warnings)")
     p.add_argument("--strict", action="store_true", help="treat warnings as violations (exit 1)")
     p.add_argument("--max-findings", type=int, default=20, metavar="N",
                    help="findings printed per rule (default 20; all are counted)")
@@ -49,7 +51,8 @@ def handler(args) -> int:
     if args.grid_spacing is not None and not args.grid_spacing > 0:
         raise OptionError(f"--grid-spacing must be positive, not {args.grid_spacing!r}")
     topo = compile_topology(arch, **kw)
-    report = check_topology(topo, grid_spacing=args.grid_spacing)
+    rules = ("arrays", "crossover", "stacking", "geometry") + (("sections",) if args.sections else ())
+    report = check_topology(topo, grid_spacing=args.grid_spacing, rules=rules)
     print(f"{path}:")
     print(report.format(max_per_rule=max(1, args.max_findings)))
     if report.errors or (args.strict and report.warnings):
