@@ -8,7 +8,9 @@ Usage::
 
     .venv/bin/python benchmarks/bench_generate.py [--quick] [--no-double]
 
-Each panel runs in a fresh subprocess so that its peak resident memory (ru_maxrss) is its own.
+Each case runs in a fresh subprocess so that its peak resident memory (ru_maxrss) is its own.
+Wall and process CPU time are both printed: on a shared machine the wall time depends on the
+load (printed first); us/pt is CPU time per occupied grid point (the linear-scaling figure).
 """
 
 from __future__ import annotations
@@ -30,15 +32,16 @@ def _one(size, spacing, seed, repeat):
     t = time.perf_counter()
     topo = arch.compile(size=size) if size else arch.compile(cells=(1, 1))
     t_compile = time.perf_counter() - t
-    best = None
+    best = best_cpu = None
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         sp = generate(topo, grid=None if size else (120, 60), spacing=spacing if size else None, rng=seed)
-        dt = time.perf_counter() - t
+        dt, dc = time.perf_counter() - t, time.process_time() - c
         best = dt if best is None else min(best, dt)
+        best_cpu = dc if best_cpu is None else min(best_cpu, dc)
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # MiB on Linux
     return {"size": size, "tows": sp.stats["tows"], "grid": sp.stats["grid"], "records": sp.stats["records"],
-            "occupied_points": sp.stats["occupied_points"], "time_s": best, "compile_s": t_compile,
+            "occupied_points": sp.stats["occupied_points"], "time_s": best, "cpu_s": best_cpu, "compile_s": t_compile,
             "peak_rss_mib": rss, "stages": sp.stats["times"], "zorder_points": sp.stats["zorder_points"]}
 
 
@@ -60,8 +63,11 @@ def main(argv=None):
                  ("(b) panel 100x100 mm", (100.0, 100.0), 1)]
         if not args.no_double:
             runs.append(("(c) panel double area 141.4x141.4 mm", (141.42, 141.42), 1))
-    print(f"{'case':40s} {'grid':>11s} {'tows':>5s} {'occupied':>10s} {'records':>10s} {'time':>9s} "
-          f"{'us/pt':>6s} {'peak RSS':>9s}")
+    import os
+
+    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(f"{'case':40s} {'grid':>11s} {'tows':>5s} {'occupied':>10s} {'records':>10s} {'wall':>9s} "
+          f"{'cpu':>9s} {'us/pt':>6s} {'peak RSS':>9s}")
     for name, size, repeat in runs:
         out = subprocess.run([sys.executable, __file__, "--child",
                               json.dumps({"size": size, "repeat": repeat})],
@@ -69,9 +75,9 @@ def main(argv=None):
         r = json.loads(out.stdout.strip().splitlines()[-1])
         g = f"{r['grid'][0]}x{r['grid'][1]}"
         t = r["time_s"]
-        tstr = f"{t * 1e3:.1f} ms" if t < 1 else f"{t:.2f} s"
-        print(f"{name:40s} {g:>11s} {r['tows']:5d} {r['occupied_points']:10d} {r['records']:10d} {tstr:>9s} "
-              f"{1e6 * t / r['occupied_points']:6.2f} {r['peak_rss_mib']:7.0f} MiB")
+        fmt = lambda v: f"{v * 1e3:.1f} ms" if v < 1 else f"{v:.2f} s"  # noqa: E731
+        print(f"{name:40s} {g:>11s} {r['tows']:5d} {r['occupied_points']:10d} {r['records']:10d} {fmt(t):>9s} "
+              f"{fmt(r['cpu_s']):>9s} {1e6 * r['cpu_s'] / r['occupied_points']:6.2f} {r['peak_rss_mib']:7.0f} MiB")
         stages = ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in r["stages"].items())
         print(f"{'':40s} stages: {stages}")
     return 0

@@ -95,6 +95,6 @@ def handler(args) -> int:
     nx, ny = st["grid"]
     print(f"{arch.name}: {st['tows']} tows, {st['occupied_points']} occupied points "
           f"({st['records']} records) on {nx}x{ny}, corrections: {st['edge_retreat_rows']} edge-retreat rows, "
-          f"{st['zorder_points']} z-ordering points, {st['smoothing_points_restored']} smoothing restores; "
+          f"{st['zorder_points']} z-ordering points, {st['smoothing_points_recorrected']} smoothing re-corrections; "
           f"{time.perf_counter() - t0:.2f} s -> {', '.join(outputs)}")
     return 0

@@ -44,7 +44,8 @@ def fibre_neighbours(rec: Records, topology, grid, which: np.ndarray | None = No
     """Along-fibre neighbours of records ``which`` (default all) on rows r-1 and r+1.
 
     Returns, for k = -1, +1, (i0, i1, w0, w1, ok): the two records bracketing the
-    neighbour position (linear interpolation weights w0, w1) and whether it exists.
+    neighbour position (linear interpolation weights w0, w1, zero where missing) and
+    whether it exists; ``i1``/``w1`` are None when no tow is oblique to the grid.
     """
     nt = topology.n_tows
     nrows = max(grid.nx, grid.ny)
@@ -81,8 +82,7 @@ def fibre_neighbours(rec: Records, topology, grid, which: np.ndarray | None = No
         if not oblique:
             inside = (s2 >= 0) & (c >= c0) & (c < c0 + cnt)
             i0 = np.where(inside, st + c - c0, 0)
-            w = inside.astype(float)
-            out.append((i0, i0, w, np.zeros_like(w), inside))
+            out.append((i0, None, inside.astype(float), None, inside))
             continue
         cf = c + k * drift
         f0 = np.floor(cf).astype(np.int64)
@@ -176,8 +176,10 @@ def smooth_surfaces(rec: Records, sys_z: np.ndarray, key: np.ndarray, topology, 
     d = res
     for _ in range(recursions):
         acc = d.copy()
-        for i0, i1, w0, w1, g in nb:
-            acc += np.where(g, w0 * d[i0] + w1 * d[i1], 0.0)
+        for i0, i1, w0, w1, g in nb:  # weights are 0 where the neighbour is missing
+            acc += w0 * d[i0]
+            if i1 is not None:
+                acc += w1 * d[i1]
         d = acc / cnt
     # modified moving box: per tow, rescale the fluctuation so that its RMSD is conserved
     nt = topology.n_tows

@@ -135,6 +135,39 @@ def _restack(lo, hi, O, G, M):
     return lo_f.reshape(P, k), hi_f.reshape(P, k)
 
 
+def _two(zlo, zhi, tow, I, Oz, genus, info):
+    """The common two-tow points, with 1-D arrays (no pair matrices); modifies zlo, zhi in place.
+
+    Columns of ``I`` are sorted by mid-point.  A pair in error is re-stacked with the tow
+    that must be on top (O^(z) = +1, or the current upper one when indeterminate) above.
+    """
+    a, b = I[:, 0], I[:, 1]  # a: lower mid-point
+    la, ha, lb, hb = zlo[a], zhi[a], zlo[b], zhi[b]
+    o = Oz[tow[a], tow[b]]
+    ov = (np.minimum(ha, hb) - np.maximum(la, lb)) > TOL
+    err = ov | ((o == 1) & (la < hb - TOL)) | ((o == -1) & (lb < ha - TOL))
+    if not err.any():
+        return
+    a, b, o = a[err], b[err], o[err]
+    la, ha, lb, hb = la[err], ha[err], lb[err], hb[err]
+    top_is_a = o == 1  # otherwise b (o == -1 or indeterminate: keep the current order)
+    lena, lenb = ha - la, hb - lb
+    L = lena + lenb
+    m1 = 0.5 * (ha * ha - la * la + hb * hb - lb * lb)
+    centre = np.where(L > 0, m1 / np.where(L > 0, L, 1.0), 0.25 * (la + ha + lb + hb))
+    base = centre - 0.5 * L
+    len_bot = np.where(top_is_a, lenb, lena)
+    cut = base + len_bot
+    top = base + L
+    zlo[a] = np.where(top_is_a, cut, base)
+    zhi[a] = np.where(top_is_a, top, cut)
+    zlo[b] = np.where(top_is_a, base, cut)
+    zhi[b] = np.where(top_is_a, cut, top)
+    info["zorder_points"] += int(err.sum())
+    info["zorder_records_moved"] += 2 * int(err.sum())
+    info["zorder_rounds"] = max(info["zorder_rounds"], 1)
+
+
 def zorder(zlo: np.ndarray, zhi: np.ndarray, tow: np.ndarray, key: np.ndarray, Oz: np.ndarray,
            genus: np.ndarray):
     """Correct z-ordering errors at every multiply occupied grid point.
@@ -160,6 +193,9 @@ def zorder(zlo: np.ndarray, zhi: np.ndarray, tow: np.ndarray, key: np.ndarray, O
     info = {"zorder_points": 0, "zorder_records_moved": 0, "zorder_rounds": 0, "zorder_unresolved": 0}
     order, starts, sizes = group_points(key)
     for k, I in size_classes(order, starts, sizes, 0.5 * (zlo + zhi)):
+        if k == 2:
+            _two(zlo, zhi, tow, I, Oz, genus, info)
+            continue
         T = tow[I]
         G = genus[T]
         O = Oz[T[:, :, None], T[:, None, :]]
