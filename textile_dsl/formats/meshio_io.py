@@ -41,8 +41,25 @@ def _check_left(options: dict, fmt: str) -> None:
         raise OptionError(f"unknown {fmt} writer option(s): {', '.join(sorted(options))}")
 
 
+class _FastZlib:
+    """zlib with a chosen level, for meshio's VTU writer (which calls ``zlib.compress(block)``)."""
+
+    def __init__(self, level: int):
+        self.level = level
+
+    def compress(self, data):
+        import zlib
+
+        return zlib.compress(data, self.level)
+
+    def __getattr__(self, name):
+        import zlib
+
+        return getattr(zlib, name)
+
+
 def write_vtu(path: str | os.PathLike, specimen, *, binary: bool = True, compression: str | None = "zlib",
-              **options) -> TowMesh:
+              compression_level: int = 1, **options) -> TowMesh:
     """Write the solid tow mesh of ``specimen`` as a VTK XML unstructured grid.
 
     Parameters
@@ -54,6 +71,9 @@ def write_vtu(path: str | os.PathLike, specimen, *, binary: bool = True, compres
         Base64-binary data arrays (default) or ASCII.
     compression : {"zlib", "lzma", None}
         Compression of binary arrays.
+    compression_level : int
+        zlib level 1..9 (default 1: about 4x faster than zlib's default 6 for
+        files ~10 % larger; ParaView reads either).
     **options
         Passed to :func:`textile_dsl.mesh.build_mesh` (``smooth_edges=True``, ...).
 
@@ -71,8 +91,22 @@ def write_vtu(path: str | os.PathLike, specimen, *, binary: bool = True, compres
         raise FormatError("the specimen has no tow elements to write")
     m = mesh.to_meshio()
     m.field_data = {}
+    if not 0 <= int(compression_level) <= 9:
+        raise OptionError(f"compression_level must be 0..9, not {compression_level}")
+    try:
+        from meshio.vtu import _vtu
+    except ImportError:  # pragma: no cover - other meshio layouts: default level
+        _vtu = None
+    patch = _vtu is not None and compression == "zlib" and getattr(_vtu, "zlib", None) is not None
     with atomic_path(path, suffix=".vtu") as tmp:
-        meshio.write(tmp, m, file_format="vtu", binary=binary, compression=compression if binary else None)
+        orig = _vtu.zlib if patch else None
+        if patch:
+            _vtu.zlib = _FastZlib(int(compression_level))
+        try:
+            meshio.write(tmp, m, file_format="vtu", binary=binary, compression=compression if binary else None)
+        finally:
+            if patch:
+                _vtu.zlib = orig
     return mesh
 
 
