@@ -225,3 +225,26 @@ def test_geometry_uses_crossing_shifted_by_constant_xi():
     geo = rep.by_rule("geometry")
     # the warp's z at x = 2 is 0 (between its knots): its sections clash with every weft
     assert geo and all(abs(f.xy[0][0] - round(f.xy[0][0])) < 1e-9 and round(f.xy[0][0]) in (2, 4) for f in geo)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=25, deadline=None)
+@given(a=st.floats(-0.1, 0.1).filter(lambda v: abs(v) > 1e-3))
+def test_geometry_verdict_matches_closed_form(a):
+    """Plain weave with z amplitude a: centroids 2a apart at each crossover (sign: declared order)."""
+    text = PLAIN.format(a=0.0, warp_extra="").replace("[1.0: 0.0, 3.0: -0.0]", f"[1.0: {a!r}, 3.0: {-a!r}]")
+    text = text.replace("[1.0: -0.0, 3.0: 0.0]", f"[1.0: {-a!r}, 3.0: {a!r}]")
+    assert text.count(repr(abs(a))) == 4
+    rep = check_topology(textile_dsl.load(text).compile(cells=(1, 1)), rules=("geometry",))
+    h = float(section_height(0.12, 10.0))
+    overlap = h - 2 * a
+    geo = rep.by_rule("geometry")
+    if a <= 0 or overlap > CLASH_FRACTION * h:
+        assert len(rep.errors) == 4 and len(geo) == 4
+    elif overlap > 1e-6:
+        assert rep.ok and len(rep.warnings) == 4
+        assert all(w.data["gap"] == pytest.approx(-overlap, abs=1e-9) for w in rep.warnings)
+    else:
+        assert rep.ok and not rep.warnings
