@@ -392,3 +392,19 @@ def test_validator_uses_the_compilers_normal_convention(angle):
     from textile_dsl.validate import _normal
 
     assert np.allclose(_normal(angle), compiler.genus_frame(angle).n)
+
+
+def test_primitive_braid_cell_with_one_tow_per_bias_genus():
+    """docs/language.md: the triaxial braid's primitive cell (tows 1 per genus) is also valid."""
+    h = 2.0
+    lx, ly = 2 * h / math.sqrt(3), 2 * h
+    src = f"""textile braid {{ cell {lx!r} x {ly!r}; thickness 0.4
+      genus axial {{ direction x; tows 1 offset 1; section area 0.1131 aspect 10 }}
+      genus plus {{ direction 60 deg; tows 1 spacing {h} offset 0.25; period {2 * lx!r}; section area 0.1131 aspect 10 }}
+      genus minus {{ direction -60 deg; tows 1 spacing {h} offset 1.25; period {2 * lx!r}; section area 0.1131 aspect 10 }}
+      crossings plus over axial; crossings axial over minus
+      crossings plus/minus [[over, under], [under, over]] }}"""
+    arch = parse_architecture(src)
+    assert [g.tows for g in arch.genera] == [1, 1, 1]
+    with pytest.raises(DSLSemanticError, match="does not repeat with the unit cell"):
+        parse_architecture(src.replace("[[over, under], [under, over]]", "[[over, over], [under, under]]"))
