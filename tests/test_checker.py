@@ -236,7 +236,7 @@ def test_geometry_verdict_matches_closed_form(a):
     """Plain weave with z amplitude a: centroids 2a apart at each crossover (sign: declared order)."""
     text = PLAIN.format(a=0.0, warp_extra="").replace("[1.0: 0.0, 3.0: -0.0]", f"[1.0: {a!r}, 3.0: {-a!r}]")
     text = text.replace("[1.0: -0.0, 3.0: 0.0]", f"[1.0: {-a!r}, 3.0: {a!r}]")
-    assert text.count(repr(abs(a))) == 4
+    assert f"[1.0: {a!r}, 3.0: {-a!r}]" in text and f"[1.0: {-a!r}, 3.0: {a!r}]" in text
     rep = check_topology(textile_dsl.load(text).compile(cells=(1, 1)), rules=("geometry",))
     h = float(section_height(0.12, 10.0))
     overlap = h - 2 * a
