@@ -478,14 +478,19 @@ def parse_wif(text: str | bytes, source: str = "<wif>") -> WifDraft:
     warp = _thread_set(sections, "WARP", source, notes)
     weft = _thread_set(sections, "WEFT", source, notes)
 
-    n_ends = max(threading_d, default=0)
+    # trailing unthreaded ends / picks that move nothing are not part of the cloth
+    n_ends = max((k for k, v in threading_d.items() if v), default=0)
     if n_ends == 0:
-        raise FormatError(f"{_where(source, thr_sec)} the threading has no ends")
+        raise FormatError(f"{_where(source, thr_sec)} the threading has no threaded ends")
+    if n_ends < max(threading_d):
+        notes.append(f"[THREADING] ends {n_ends + 1}..{max(threading_d)} are unthreaded; dropped")
     picks_d = (lift if lift is not None else tread)[0]
     picks_sec = (lift if lift is not None else tread)[1]
-    n_picks = max(picks_d, default=0)
+    n_picks = max((k for k, v in picks_d.items() if v), default=0)
     if n_picks == 0:
-        raise FormatError(f"{_where(source, picks_sec)} the {picks_sec.name.lower()} has no picks")
+        raise FormatError(f"{_where(source, picks_sec)} the {picks_sec.name.lower()} moves no shafts at any pick")
+    if n_picks < max(picks_d):
+        notes.append(f"[{picks_sec.name}] picks {n_picks + 1}..{max(picks_d)} move no shafts; dropped")
     for ts, n, what in ((warp, n_ends, "ends"), (weft, n_picks, "picks")):
         if ts.threads is not None and ts.threads != n:
             if ts.threads > n:
