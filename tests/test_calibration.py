@@ -127,3 +127,54 @@ def test_nothing_to_calibrate_and_with_inputs():
     assert new.genus("weft").stochastic["z"].zeta == 7.0
     assert arch.genus("weft").stochastic["z"].zeta == 3.0  # the original is not modified
     assert np.isclose(new.genus("warp").stochastic["xi"].sigma, 0.02)
+
+
+def test_rewrite_profiles_replaces_or_adds():
+    from textile_dsl.calibration import rewrite_profiles
+
+    phi = np.arange(8) * 0.5 + 0.25
+    vals = 0.05 * np.sin(2 * np.pi * phi / 4.0)
+    new = rewrite_profiles(SOURCE, {("warp", "z"): (phi, vals), ("weft", "xi"): (phi, vals / 2)})
+    arch = load(new, filename="p.tex")
+    assert arch.genus("warp").profile("z")(phi) == pytest.approx(vals, abs=1e-5)
+    assert arch.genus("weft").profile("xi")(phi) == pytest.approx(vals / 2, abs=1e-5)
+    # the weft z profile and all stochastic statements are unchanged
+    assert arch.genus("weft").profile("z")(1.0) == pytest.approx(-0.07)
+    assert new.count("stochastic") == SOURCE.count("stochastic")
+    assert "profile z [1.0: 0.07, 3.0: -0.07]" not in new and "profile z [1.0: -0.07, 3.0: 0.07]" in new
+
+
+def test_curve_calibration_removes_a_correction_shift(monkeypatch):
+    """Fake generator whose corrections lift the warp z curve by 4 um: the input curve is lowered."""
+    shift = 0.004
+
+    def fake_run(topo, n, **kw):
+        return types.SimpleNamespace(stats=("final", topo), trial_stats=("trial", topo), elapsed=0.0)
+
+    def fake_collate(tagged, _topo, **kw):
+        which, topo = tagged
+        genera = {}
+        for g in topo.architecture.genera:
+            phi = (np.arange(40) + 0.5) * g.period / 40
+            inp = {v: g.profile(v)(phi) for v in ("xi", "z")}
+            cur = {v: inp[v] + (shift if (which == "final" and g.name == "warp" and v == "z") else 0.0)
+                   for v in inp}
+            genera[g.name] = types.SimpleNamespace(
+                sigma={v: st.sigma for v, st in g.stochastic.items()},
+                zeta={v: st.zeta for v, st in g.stochastic.items()},
+                phi=phi, curves=cur, input_curves=inp, thickness=0.124)
+        return types.SimpleNamespace(genera=genera)
+
+    monkeypatch.setattr(ensemble_mod, "run_ensemble", fake_run)
+    monkeypatch.setattr(collation_mod, "collate", fake_collate)
+    arch = load(SOURCE, filename="demo.tex")
+    res = calibrate(arch, n=2, curves=True, max_iter=4)
+    assert res.converged, res.message
+    assert len(res.history) == 2
+    assert res.history[0]["curve_errors"][("warp", "z")] == pytest.approx(shift / 0.124)
+    assert set(res.profiles) == {("warp", "z")}  # no other curve shifted: left as written
+    cal = load(res.tex, filename="cal.tex")
+    phi = (np.arange(40) + 0.5) * 0.1
+    assert cal.genus("warp").profile("z")(phi) == pytest.approx(arch.genus("warp").profile("z")(phi) - shift,
+                                                                 abs=1e-5)
+    assert "curve" in before_after_table(res)

@@ -35,10 +35,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import OptionError, TextileError
-from .model import VARIABLES, Stochastic
+from .model import VARIABLES, Profile, Stochastic
 
 __all__ = ["CalibrationError", "CalibrationResult", "calibrate", "targets_of", "with_inputs",
-           "rewrite_stochastic", "before_after_table"]
+           "rewrite_stochastic", "rewrite_profiles", "before_after_table"]
 
 
 class CalibrationError(TextileError):
@@ -60,11 +60,21 @@ def targets_of(arch, variables=None) -> dict:
     return out
 
 
-def with_inputs(arch, inputs: dict):
-    """A deep copy of ``arch`` whose stochastic parameters are replaced by ``inputs``."""
+def with_inputs(arch, inputs: dict, profiles: dict | None = None):
+    """A deep copy of ``arch`` with stochastic parameters ``inputs`` and, optionally, new profiles.
+
+    ``profiles`` maps ``(genus, variable) -> (phi, values)``: the profile becomes the periodic
+    piecewise-linear curve through those points over the genus period.
+    """
     new = arch.model_copy(deep=True)
     new.source_text = arch.source_text
     new.source_file = arch.source_file
+    for (gname, v), (phi, vals) in (profiles or {}).items():
+        g = new.genus(gname)
+        old = g.profiles.get(v)
+        g.profiles[v] = Profile(variable=v, period=float(g.period),
+                                points=[(float(a), float(b)) for a, b in zip(phi, vals)],
+                                span=None if old is None else old.span)
     for (gname, v), (sig, zet) in inputs.items():
         g = new.genus(gname)
         old = g.stochastic.get(v)
@@ -93,6 +103,10 @@ class CalibrationResult:
     message : str
     tex : str or None
         The calibrated source text (when the architecture came from a file).
+    profiles : dict
+        ``(genus, variable) -> (phi, values)`` calibrated input curves (with ``curves``).
+    curve_errors : dict
+        ``(genus, variable) -> max |output - target curve| / tow thickness`` of the kept iterate.
     """
 
     architecture: object
@@ -103,6 +117,8 @@ class CalibrationResult:
     converged: bool = False
     message: str = ""
     tex: str | None = None
+    profiles: dict = field(default_factory=dict)
+    curve_errors: dict = field(default_factory=dict)
 
 
 def _errors(outputs, targets):
@@ -112,7 +128,8 @@ def _errors(outputs, targets):
 def calibrate(arch, n: int = 200, seed: int = 0, cells=(1, 1), size=None, grid=None, spacing=None,
               procedure: str = "markov", variables=("xi", "z"), tol_sigma: float = 0.02,
               tol_zeta: float = 0.05, max_iter: int = 6, workers=None, scheduler=None,
-              callback=None, collate_kw: dict | None = None) -> CalibrationResult:
+              callback=None, collate_kw: dict | None = None, curves=False,
+              curve_tol: float = 0.02) -> CalibrationResult:
     """Iterate input sigma and zeta until the ensemble's output statistics hit the targets.
 
     Parameters
@@ -131,6 +148,14 @@ def calibrate(arch, n: int = 200, seed: int = 0, cells=(1, 1), size=None, grid=N
         Progress of each ensemble.
     collate_kw : dict, optional
         Passed to :func:`~textile_dsl.collation.collate`.
+    curves : bool or sequence of str
+        Also calibrate the systematic curves of these variables (True: the calibrated
+        variables): the input profile becomes ``target - (final - trial)`` on the N_phi
+        reference points, where ``final - trial`` is the shift the corrections cause in
+        the same ensemble (its sampling noise largely cancels), smoothed by a periodic
+        3-point average.  Converged when ``max |final - trial + input - target|`` is
+        within ``curve_tol`` tow thicknesses.
+    curve_tol : float
 
     Returns
     -------
@@ -149,17 +174,26 @@ def calibrate(arch, n: int = 200, seed: int = 0, cells=(1, 1), size=None, grid=N
                           + (f" among {', '.join(variables)}" if variables else ""))
     collate_kw = dict(collate_kw or {})
     collate_kw.setdefault("variables", tuple(sorted({v for _, v in targets}, key=VARIABLES.index)))
+    if curves is True:
+        curve_vars = tuple(sorted({v for _, v in targets}, key=VARIABLES.index))
+    else:
+        curve_vars = tuple(curves or ())
+    if curve_vars:
+        collate_kw["variables"] = tuple(sorted(set(collate_kw["variables"]) | set(curve_vars),
+                                               key=VARIABLES.index))
     inputs = dict(targets)
+    profiles: dict = {}
+    target_curves: dict = {}
     history = []
     best = None
     prev = None
     message = ""
     for it in range(max_iter):
-        a = with_inputs(arch, inputs)
+        a = with_inputs(arch, inputs, profiles)
         topo = a.compile(cells=None, size=size) if size is not None else a.compile(cells=cells)
         cb = (lambda d, t, it=it: callback(it, d, t)) if callback else None
         res = run_ensemble(topo, n, seed=seed, grid=grid, spacing=spacing, procedure=procedure,
-                           workers=workers, scheduler=scheduler, keep_trial=False, callback=cb)
+                           workers=workers, scheduler=scheduler, keep_trial=bool(curve_vars), callback=cb)
         col = collate(res.stats, topo, **collate_kw)
         outputs = {}
         for (g, v) in targets:
@@ -169,8 +203,29 @@ def calibrate(arch, n: int = 200, seed: int = 0, cells=(1, 1), size=None, grid=N
         bad_nan = [k for k, e in errs.items() if not (np.isfinite(e[0]) and np.isfinite(e[1]))]
         maxerr = max((max(abs(e[0]) / tol_sigma, abs(e[1]) / tol_zeta) for e in errs.values()
                       if np.isfinite(e[0]) and np.isfinite(e[1])), default=float("inf"))
+        cerr = {}
+        new_profiles = {}
+        if curve_vars:
+            tcol = collate(res.trial_stats, topo, **collate_kw)
+            for gname, gc in col.genera.items():
+                tg = tcol.genera.get(gname)
+                for v in curve_vars:
+                    if tg is None or v not in gc.curves:
+                        continue
+                    key = (gname, v)
+                    if key not in target_curves:  # iteration 0: the file's curve on the points
+                        target_curves[key] = (gc.phi.copy(), gc.input_curves[v].copy())
+                    phi, tgt = target_curves[key]
+                    shift = gc.curves[v] - tg.curves[v]
+                    e = shift + gc.input_curves[v] - tgt
+                    cerr[key] = float(np.nanmax(np.abs(e)) / gc.thickness)
+                    sm = (np.roll(shift, 1) + shift + np.roll(shift, -1)) / 3.0
+                    if key in profiles or np.nanmax(np.abs(sm)) > 0.1 * curve_tol * gc.thickness:
+                        new_profiles[key] = (phi, tgt - sm)  # else: no significant shift, keep the file's
+            maxerr = max(maxerr, max((c / curve_tol for c in cerr.values()), default=0.0))
         history.append({"iteration": it, "inputs": dict(inputs), "outputs": outputs, "errors": errs,
-                        "max_error": maxerr, "elapsed": res.elapsed})
+                        "max_error": maxerr, "elapsed": res.elapsed, "profiles": dict(profiles),
+                        "curve_errors": cerr})
         if best is None or maxerr < best["max_error"]:
             best = history[-1]
         if bad_nan:
@@ -198,21 +253,29 @@ def calibrate(arch, n: int = 200, seed: int = 0, cells=(1, 1), size=None, grid=N
             new[k] = (float(si * np.exp(step_s)), float(zi * np.exp(step_z)))
         prev = history[-1]
         inputs = new
+        profiles = new_profiles
     else:
         errs = best["errors"]
         off = [f"{g}.{v} (sigma {errs[(g, v)][0]:+.1%}, zeta {errs[(g, v)][1]:+.1%})"
                for (g, v) in targets
                if abs(errs[(g, v)][0]) > tol_sigma or abs(errs[(g, v)][1]) > tol_zeta]
+        off += [f"{g}.{v} curve ({c:.1%} of the tow thickness)"
+                for (g, v), c in best.get("curve_errors", {}).items() if c > curve_tol]
         message = (f"not converged after {max_iter} iterations (tolerances sigma {tol_sigma:.0%}, "
                    f"zeta {tol_zeta:.0%}); still off: {', '.join(off)}. The best iterate "
                    f"(iteration {best['iteration']}) is kept; try more iterations (--max-iter) or a "
                    "larger ensemble (-n) to reduce the sampling noise")
     converged = message.startswith("converged")
-    cal = with_inputs(arch, best["inputs"])
-    tex = rewrite_stochastic(arch.source_text, best["inputs"]) if arch.source_text else None
+    cal = with_inputs(arch, best["inputs"], best["profiles"])
+    tex = None
+    if arch.source_text:
+        tex = rewrite_stochastic(arch.source_text, best["inputs"])
+        if best["profiles"]:
+            tex = rewrite_profiles(tex, best["profiles"])
     return CalibrationResult(architecture=cal, targets=targets, inputs=best["inputs"],
                              outputs=best["outputs"], history=history, converged=converged,
-                             message=message, tex=tex)
+                             message=message, tex=tex, profiles=best["profiles"],
+                             curve_errors=best.get("curve_errors", {}))
 
 
 _NUM = r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
@@ -290,6 +353,62 @@ def rewrite_stochastic(text: str, values: dict) -> str:
     return out
 
 
+_PROFILE = re.compile(r"\bprofile\s+(?P<var>[A-Za-z_]\w*)\s+(?:period\s+" + _NUM + r"(?:\s*" + _UNIT
+                      + r")?\s+)?(?:\[[^\]]*\]|" + _NUM + r"(?:\s*" + _UNIT + r")?)")
+_VALUE_UNIT = {"xi": " mm", "z": " mm", "area": " mm2", "aspect": "", "angle": " deg"}
+
+
+def _block_end(text: str, open_brace: int, comments: np.ndarray) -> int:
+    depth = 0
+    for k in range(open_brace, len(text)):
+        if comments[k]:
+            continue
+        if text[k] == "{":
+            depth += 1
+        elif text[k] == "}":
+            depth -= 1
+            if depth == 0:
+                return k
+    return len(text)
+
+
+def rewrite_profiles(text: str, profiles: dict, per_line: int = 6) -> str:
+    """Replace (or add) ``profile`` statements by tabulated curves, keeping everything else.
+
+    Parameters
+    ----------
+    text : str
+    profiles : dict
+        ``(genus, variable) -> (phi, values)`` in mm and model units; written over the
+        genus period with explicit units, ``per_line`` points per line.
+    """
+    comments = _comment_mask(text)
+    edits = []
+    for (gname, v), (phi, vals) in profiles.items():
+        heads = [m for m in _GENUS.finditer(text) if not comments[m.start()] and m.group("name") == gname]
+        if not heads:
+            raise OptionError(f"no genus {gname!r} in the source to rewrite")
+        h = heads[0]
+        end = _block_end(text, h.end() - 1, comments)
+        line_start = text.rfind("\n", 0, h.start()) + 1
+        indent = " " * (h.start() - line_start + 2)
+        pts = [f"{a:.4f} mm: {b:.5f}{_VALUE_UNIT[v]}" for a, b in zip(phi, vals)]
+        rows = [", ".join(pts[k:k + per_line]) for k in range(0, len(pts), per_line)]
+        pad = " " * (len(f"profile {v} ["))
+        body = f"profile {v} [" + (",\n" + indent + pad).join(rows) + "]"
+        found = [m for m in _PROFILE.finditer(text, h.end(), end)
+                 if not comments[m.start()] and m.group("var") == v]
+        if found:
+            edits.append((found[0].start(), found[0].end(), body))
+        else:
+            close_line = text.rfind("\n", 0, end) + 1
+            edits.append((close_line, close_line, indent + body + "   # calibrated\n"))
+    out = text
+    for a, b, rep in sorted(edits, reverse=True):
+        out = out[:a] + rep + out[b:]
+    return out
+
+
 def before_after_table(result: CalibrationResult) -> str:
     """Markdown table: target, uncalibrated output, calibrated input and output per (genus, variable)."""
     h0 = result.history[0]
@@ -303,4 +422,11 @@ def before_after_table(result: CalibrationResult) -> str:
         rows.append(f"| {k[0]} | {k[1]} | {ts:.4g} | {bs:.4g} ({bs / ts - 1:+.1%}) | {is_:.4g} | "
                     f"{as_:.4g} ({as_ / ts - 1:+.1%}) | {tz:.3g} | {bz:.3g} ({bz / tz - 1:+.1%}) | {iz:.3g} | "
                     f"{az:.3g} ({az / tz - 1:+.1%}) |")
+    if result.curve_errors:
+        rows += ["", "| genus | variable | systematic curve: max abs(output - target) / tow thickness (before) | "
+                 "(after) | input curve recalibrated |", "|---|---|---|---|---|"]
+        first = result.history[0].get("curve_errors", {})
+        for k, c in result.curve_errors.items():
+            b = first.get(k, float("nan"))
+            rows.append(f"| {k[0]} | {k[1]} | {b:.2%} | {c:.2%} | {'yes' if k in result.profiles else 'no'} |")
     return "\n".join(rows) + "\n"

@@ -35,6 +35,11 @@ def register(subparsers) -> None:
     p.add_argument("--tol-sigma", type=float, default=0.02, help="relative tolerance on sigma (default 0.02)")
     p.add_argument("--tol-zeta", type=float, default=0.05, help="relative tolerance on zeta (default 0.05)")
     p.add_argument("--max-iter", type=int, default=6, help="ensembles to run at most (default 6)")
+    p.add_argument("--curves", action="store_true",
+                   help="also calibrate the systematic curves (profiles) of the calibrated variables, "
+                        "removing the shift the corrections cause")
+    p.add_argument("--curve-tol", type=float, default=0.02,
+                   help="tolerance on the curves, in tow thicknesses (default 0.02)")
     p.set_defaults(func=run)
 
 
@@ -69,7 +74,8 @@ def run(args) -> int:
         res = calibrate(arch, n=args.n, seed=args.seed, cells=size.get("cells", (1, 1)), size=size.get("size"),
                         procedure=args.procedure, variables=variables, tol_sigma=args.tol_sigma,
                         tol_zeta=args.tol_zeta, max_iter=args.max_iter, workers=args.workers,
-                        scheduler=args.scheduler, callback=cb, **grid_kwargs(args))
+                        scheduler=args.scheduler, callback=cb, curves=args.curves, curve_tol=args.curve_tol,
+                        **grid_kwargs(args))
     finally:
         for c in bars.values():
             c[1]()

@@ -1,0 +1,183 @@
+"""Acceptance run of issue 5: writes ``docs/validation.md`` and its figures (``docs/validation/``).
+
+    .venv/bin/python benchmarks/validate_statistics.py            # ~2-4 min on 2 cores
+
+Steps (angle_interlock.tex, Table 3 inputs, 1x1 unit cell, grid 120x60, 200 specimens):
+
+1. uncalibrated ensembles for the three procedures: output sigma/zeta vs target (+-10 % / +-25 %),
+   systematic curves vs input (2 % of the tow thickness), and the paper's Table 4 alongside;
+2. calibration (Sec. 3.5) of the locus variables with ``calibrate`` (seed 0), then an independent
+   check of the calibrated inputs on fresh seeds (seed 1): +-5 % / +-10 %;
+3. the systematic curves again with 1000 specimens (the curve criterion is limited by sampling noise);
+4. the W^(-1/2) narrowing of the per-specimen RMSD with specimen size (50 specimens per size).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from textile_dsl.api import load
+from textile_dsl.calibration import before_after_table, calibrate
+from textile_dsl.ensemble import PROCEDURES, run_ensemble
+from textile_dsl.report import (_curves_md, acceptance, figure_curves, figure_histograms, figure_narrowing,
+                                markdown_table, size_study)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: the paper's Table 4 (Rinaldi et al. 2012): (genus, variable) -> {procedure: (sigma, zeta)}
+PAPER_TARGET = {("warp", "xi"): (0.021, 3.5), ("warp", "z"): (0.034, 3.65),
+                ("top_weft", "xi"): (0.068, 3.4), ("top_weft", "z"): (0.029, 5.3),
+                ("center_weft", "xi"): (0.077, 3.9), ("center_weft", "z"): (0.016, 5.9),
+                ("bottom_weft", "xi"): (0.071, 4.0), ("bottom_weft", "z"): (0.024, 4.5)}
+PAPER_TABLE4 = {
+    "markov": {("warp", "xi"): (0.0198, 6.797), ("warp", "z"): (0.0264, 6.801),
+               ("top_weft", "xi"): (0.0606, 6.669), ("top_weft", "z"): (0.0237, 7.619),
+               ("center_weft", "xi"): (0.0656, 7.347), ("center_weft", "z"): (0.0144, 8.255),
+               ("bottom_weft", "xi"): (0.0676, 8.074), ("bottom_weft", "z"): (0.0194, 6.686)},
+    "smoothed": {("warp", "xi"): (0.0193, 9.116), ("warp", "z"): (0.0257, 9.117),
+                 ("top_weft", "xi"): (0.0606, 7.986), ("top_weft", "z"): (0.0237, 8.423),
+                 ("center_weft", "xi"): (0.0657, 8.808), ("center_weft", "z"): (0.0143, 8.987),
+                 ("bottom_weft", "xi"): (0.0680, 9.424), ("bottom_weft", "z"): (0.0195, 7.675)},
+    "cross-correlated": {("warp", "xi"): (0.0197, 6.787), ("warp", "z"): (0.0276, 5.141),
+                         ("top_weft", "xi"): (0.0606, 6.669), ("top_weft", "z"): (0.0254, 9.741),
+                         ("center_weft", "xi"): (0.0656, 7.347), ("center_weft", "z"): (0.0164, 10.084),
+                         ("bottom_weft", "xi"): (0.0676, 8.074), ("bottom_weft", "z"): (0.021, 7.890)},
+}
+
+
+def paper_md(rows, proc) -> str:
+    out = ["| genus | variable | ours: σ error | paper: σ error | ours: ζ error | paper: ζ error |",
+           "|---|---|---|---|---|---|"]
+    for r in rows:
+        k = (r["genus"], r["variable"])
+        ps, pz = PAPER_TABLE4[proc][k]
+        ts, tz = PAPER_TARGET[k]
+        out.append(f"| {k[0]} | {k[1]} | {r['sigma_err']:+.1%} | {ps / ts - 1:+.1%} | {r['zeta_err']:+.1%} | "
+                   f"{pz / tz - 1:+.1%} |")
+    return "\n".join(out) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("-n", type=int, default=200)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--curve-n", type=int, default=1000)
+    ap.add_argument("--study-n", type=int, default=50)
+    ap.add_argument("--out", default=str(ROOT / "docs" / "validation.md"))
+    a = ap.parse_args()
+    out = Path(a.out)
+    figdir = out.parent / "validation"
+    figdir.mkdir(parents=True, exist_ok=True)
+    arch = load("angle_interlock")
+    topo = arch.compile(cells=(1, 1))
+    grid = (120, 60)
+    md = []
+    t_all = time.perf_counter()
+    summary = []
+
+    # 1. uncalibrated, the three procedures
+    md.append("## 1. Uncalibrated ensembles (Table 3 inputs)\n")
+    md.append(f"{a.n} specimens of one unit cell, grid {grid[0]}x{grid[1]}, seed 0.  Tolerances: σ ±10 %, "
+              "ζ ±25 %, systematic curves within 2 % of the tow thickness.  Errors are output/target − 1 "
+              "± the jackknife standard error (20 groups of specimens).  `angle_interlock.tex` has no "
+              "`correlation` statement, so the cross-correlated procedure draws the same deviations as "
+              "Markov here.\n")
+    uncal = {}
+    for proc in PROCEDURES:
+        res = run_ensemble(topo, a.n, seed=0, grid=grid, procedure=proc, workers=a.workers, keep_trial=True)
+        col, tcol = res.collate(), res.collate(trial=True)
+        acc = acceptance(col, arch, 0.10, 0.25, 0.02, trial=tcol)
+        uncal[proc] = (res, col, tcol, acc)
+        summary.append((f"uncalibrated {proc}: σ within ±10 %, ζ within ±25 %",
+                        all(r["sigma_ok"] and r["zeta_ok"] for r in acc["rows"])))
+        md.append(f"### Procedure `{proc}` ({res.elapsed:.1f} s)\n")
+        md.append(markdown_table(acc["rows"]))
+        md.append("\nAgainst the paper's Table 4 (same targets):\n\n" + paper_md(acc["rows"], proc))
+        md.append("\nSystematic curves (locus):\n\n" + _curves_md(acc["curves"]))
+        summary.append((f"uncalibrated {proc}: curves within 2 % of thickness",
+                        all(r["ok"] for r in acc["curves"])))
+        if proc == "markov":
+            figure_curves(figdir / "curves_markov.png", col, tcol, ("xi", "z", "area"),
+                          title=f"angle_interlock: systematic curves, Markov, {a.n} specimens 120x60")
+            figure_histograms(figdir / "hist_markov.png", col, arch, ("xi", "z", "area"),
+                              title=f"angle_interlock: per-specimen RMSD and zeta, Markov, {a.n} specimens")
+            md.append("\n![systematic curves](validation/curves_markov.png)\n\n"
+                      "![per-specimen histograms](validation/hist_markov.png)\n")
+
+    # 2. calibration and an independent check
+    md.append("## 2. Calibrated (Section 3.5)\n")
+    t0 = time.perf_counter()
+    cal = calibrate(arch, n=a.n, seed=0, cells=(1, 1), grid=grid, procedure="markov", variables=("xi", "z"),
+                    workers=a.workers)
+    tcal = time.perf_counter() - t0
+    md.append(f"`textile-dsl calibrate angle_interlock -n {a.n} --grid 120x60 --seed 0` (Markov, locus "
+              f"variables): {cal.message} ({tcal:.0f} s).  Before/after on the calibration seeds:\n\n")
+    md.append(before_after_table(cal))
+    (figdir / "angle_interlock_calibrated.tex").write_text(cal.tex)
+    md.append("\nThe calibrated file is `docs/validation/angle_interlock_calibrated.tex` (only the numbers of "
+              "its `stochastic xi`/`stochastic z` lines differ from the bundled file).\n")
+    topo_c = cal.architecture.compile(cells=(1, 1))
+    res = run_ensemble(topo_c, a.n, seed=1, grid=grid, workers=a.workers, keep_trial=False)
+    colc = res.collate()
+    accc = acceptance(colc, arch, 0.05, 0.10, 0.02)
+    md.append(f"\nIndependent check: calibrated inputs, fresh seeds (seed 1), {a.n} specimens; tolerances σ ±5 %, "
+              "ζ ±10 % (targets = the bundled file's Table 3 values):\n\n")
+    md.append(markdown_table(accc["rows"]))
+    md.append("\n" + _curves_md(accc["curves"]))
+    summary.append(("calibrated (independent seeds): σ within ±5 %, ζ within ±10 %",
+                    all(r["sigma_ok"] and r["zeta_ok"] for r in accc["rows"])))
+    summary.append(("calibrated: converged", cal.converged))
+
+    # 3. curves with a larger ensemble
+    md.append(f"## 3. Systematic curves with {a.curve_n} specimens\n")
+    md.append("With 200 one-cell specimens each reference-period point of a weft genus averages 800 sections, "
+              "so the curve's own sampling error (σ/√800 ≈ 2.5 µm for σ_ξ ≈ 0.07 mm, 1.5 % of the 0.16 mm weft "
+              "thickness) is comparable with the 2 % tolerance, and the maximum over 60 points exceeds it "
+              f"by chance.  The same check with {a.curve_n} specimens (seed 2):\n\n")
+    res = run_ensemble(topo, a.curve_n, seed=2, grid=grid, workers=a.workers, keep_trial=True)
+    col, tcol = res.collate(), res.collate(trial=True)
+    accn = acceptance(col, arch, 0.10, 0.25, 0.02, trial=tcol)
+    md.append(_curves_md(accn["curves"]))
+    md.append("\n" + markdown_table(accn["rows"], f"σ and ζ of the same {a.curve_n}-specimen ensemble"))
+    summary.append((f"curves within 2 % of thickness ({a.curve_n} specimens)", all(r["ok"] for r in accn["curves"])))
+
+    # 4. size study
+    md.append("## 4. Specimen size: W^(-1/2) narrowing (Fig. 13)\n")
+    sizes = [(1, 1), (2, 1), (2, 2), (4, 2)]
+    st = size_study(arch, sizes, n=a.study_n, seed=3, workers=a.workers, spacing=0.1)
+    figure_narrowing(figdir / "narrowing.png", st)
+    md.append(f"{a.study_n} specimens per size, 0.1 mm grid; std/mean of the per-specimen RMSD (about the "
+              "ensemble systematic curve):\n\n")
+    md.append("| W (cells) | " + " | ".join(st["spread"]) + " |")
+    md.append("|---|" + "---|" * len(st["spread"]))
+    for k, w in enumerate(st["W"]):
+        md.append(f"| {w:g} | " + " | ".join(f"{v[k]:.3f}" for v in st["spread"].values()) + " |")
+    md.append("\nlog-log slopes (W^(-1/2) gives −0.5): "
+              + ", ".join(f"{k} {s:+.2f}" for k, s in st["slope"].items()) + "\n")
+    md.append("![narrowing](validation/narrowing.png)\n")
+    slopes = np.array(list(st["slope"].values()))
+    summary.append(("W^(-1/2): mean slope within [-0.65, -0.35]", bool(-0.65 <= slopes.mean() <= -0.35)))
+
+    total = time.perf_counter() - t_all
+    head = ["# Validation: statistics of virtual specimens (issue 5, section 6)\n",
+            "Produced by\n\n    .venv/bin/python benchmarks/validate_statistics.py\n",
+            f"(python {platform.python_version()}, {a.workers} worker processes, {total:.0f} s in total; "
+            f"command line `{' '.join(sys.argv)}`).  Estimators: see `docs/method.md`, "
+            "\"Statistics of specimens\".\n",
+            "## Summary\n", "| criterion | met |", "|---|---|"]
+    head += [f"| {c} | {'yes' if ok else '**no**'} |" for c, ok in summary]
+    head.append("")
+    with open(out, "w") as fh:
+        fh.write("\n".join(head) + "\n" + "\n".join(md))
+    print("\n".join(head))
+    print(f"wrote {out} in {total:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
