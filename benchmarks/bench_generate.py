@@ -22,8 +22,13 @@ import sys
 import time
 
 
-def _one(size, spacing, seed, repeat):
+def _one(size, spacing, seed, repeat, tuned=False):
     import resource
+
+    if tuned:
+        from textile_dsl.cli.generate import tune_allocator
+
+        tune_allocator()
 
     from textile_dsl.api import load
     from textile_dsl.generator import generate
@@ -49,11 +54,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only (a) and a 50 x 50 mm panel")
     ap.add_argument("--no-double", action="store_true", help="skip the double-area panel")
+    ap.add_argument("--allocator", choices=("default", "tuned", "both"), default="both",
+                    help="glibc defaults, the CLI's tuned allocator (cli.generate.tune_allocator), or both")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         spec = json.loads(args.child)
-        print(json.dumps(_one(tuple(spec["size"]) if spec["size"] else None, 0.1, 7, spec["repeat"])))
+        print(json.dumps(_one(tuple(spec["size"]) if spec["size"] else None, 0.1, 7, spec["repeat"],
+                              spec["tuned"])))
         return 0
     runs = [("(a) unit cell 120x60", None, 20)]
     if args.quick:
@@ -66,20 +74,22 @@ def main(argv=None):
     import os
 
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    print(f"{'case':40s} {'grid':>11s} {'tows':>5s} {'occupied':>10s} {'records':>10s} {'wall':>9s} "
+    print(f"{'case':48s} {'grid':>11s} {'tows':>5s} {'occupied':>10s} {'records':>10s} {'wall':>9s} "
           f"{'cpu':>9s} {'us/pt':>6s} {'peak RSS':>9s}")
-    for name, size, repeat in runs:
+    modes = {"default": [False], "tuned": [True], "both": [False, True]}[args.allocator]
+    for (name, size, repeat), tuned in ((r, t) for r in runs for t in modes):
         out = subprocess.run([sys.executable, __file__, "--child",
-                              json.dumps({"size": size, "repeat": repeat})],
+                              json.dumps({"size": size, "repeat": repeat, "tuned": tuned})],
                              capture_output=True, text=True, check=True)
+        name = f"{name} [{'tuned' if tuned else 'glibc'}]"
         r = json.loads(out.stdout.strip().splitlines()[-1])
         g = f"{r['grid'][0]}x{r['grid'][1]}"
         t = r["time_s"]
         fmt = lambda v: f"{v * 1e3:.1f} ms" if v < 1 else f"{v:.2f} s"  # noqa: E731
-        print(f"{name:40s} {g:>11s} {r['tows']:5d} {r['occupied_points']:10d} {r['records']:10d} {fmt(t):>9s} "
+        print(f"{name:48s} {g:>11s} {r['tows']:5d} {r['occupied_points']:10d} {r['records']:10d} {fmt(t):>9s} "
               f"{fmt(r['cpu_s']):>9s} {1e6 * r['cpu_s'] / r['occupied_points']:6.2f} {r['peak_rss_mib']:7.0f} MiB")
         stages = ", ".join(f"{k} {v * 1e3:.0f} ms" for k, v in r["stages"].items())
-        print(f"{'':40s} stages: {stages}")
+        print(f"{'':48s} stages: {stages}")
     return 0
 
 

@@ -256,3 +256,24 @@ def test_lazy_ordering_rules_give_the_same_specimen():
     dense = generate(compile_topology(arch, cells=(1, 1)), rng=3)
     lazy = generate(compile_topology(arch, cells=(1, 1), dense=False), rng=3)
     assert np.array_equal(dense.occ.zlo, lazy.occ.zlo) and np.array_equal(dense.contacts, lazy.contacts)
+
+
+def test_seed_forms_tiny_grids_and_record_limit(monkeypatch):
+    from textile_dsl.api import load
+    from textile_dsl.errors import LimitError
+    from textile_dsl.generator import discretize as disc
+    from textile_dsl.generator import generate
+
+    topo = load("plain_weave").compile(cells=(1, 1))
+    ss = np.random.SeedSequence(5).spawn(2)[1]
+    a, b = generate(topo, rng=ss), generate(topo, rng=ss)  # the caller's SeedSequence is not consumed
+    assert np.array_equal(a.occ.zlo, b.occ.zlo) and a.seed is None
+    g1, g2 = np.random.default_rng(9), np.random.default_rng(9)
+    assert np.array_equal(generate(topo, rng=g1).occ.zhi, generate(topo, rng=g2).occ.zhi)
+    assert generate(topo, rng=4).seed == 4
+    for grid in [(1, 1), (3, 2)]:
+        sp = generate(topo, grid=grid, rng=0)
+        assert len(sp.occ) >= topo.n_tows and sp.occ.i.max() < grid[0]
+    monkeypatch.setattr(disc, "MAX_RECORDS", 100)
+    with pytest.raises(LimitError):
+        generate(topo, rng=0)

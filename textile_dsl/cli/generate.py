@@ -17,7 +17,34 @@ import time
 from ..errors import OptionError
 from .common import add_specimen_size_args, parse_pair, resolve_architecture, specimen_size_from_args
 
-__all__ = ["register", "handler"]
+__all__ = ["register", "handler", "tune_allocator"]
+
+
+def tune_allocator() -> bool:
+    """Keep freed large blocks in glibc's heap instead of returning them to the OS.
+
+    The generator allocates and frees many arrays of one float per record; with glibc's
+    defaults each one above the mmap threshold is a fresh mapping whose pages fault in
+    again (costly in VMs: 2-3x the wall time of a 100 x 100 mm panel, see
+    docs/performance.md).  Raising M_MMAP_THRESHOLD / M_TRIM_THRESHOLD for this CLI process
+    only is equivalent to ``MALLOC_MMAP_THRESHOLD_=1073741824 MALLOC_TRIM_THRESHOLD_=...``.
+    Returns True when applied (glibc found), False otherwise (no effect elsewhere).
+    """
+    try:
+        import ctypes
+        import ctypes.util
+
+        name = ctypes.util.find_library("c")
+        if not name:
+            return False
+        libc = ctypes.CDLL(name)
+        M_TRIM_THRESHOLD, M_TOP_PAD, M_MMAP_THRESHOLD = -1, -2, -3
+        ok = libc.mallopt(M_MMAP_THRESHOLD, 1 << 30) == 1
+        ok &= libc.mallopt(M_TRIM_THRESHOLD, (1 << 31) - 1) == 1
+        ok &= libc.mallopt(M_TOP_PAD, 1 << 28) == 1
+        return bool(ok)
+    except (OSError, AttributeError, ValueError):
+        return False
 
 
 def register(subparsers) -> None:
@@ -71,6 +98,7 @@ def handler(args) -> int:
     elif args.spacing is not None:
         kw["spacing"] = _spacing(args.spacing)
     t0 = time.perf_counter()
+    tune_allocator()
     arch = load(resolve_architecture(args.file))
     topo = arch.compile(**specimen_size_from_args(args))
     bar = None

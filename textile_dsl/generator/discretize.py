@@ -33,10 +33,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import LimitError
 from .grid import Grid
 from .trial import Sections
 
-__all__ = ["Records", "discretize", "ellipse_geometry"]
+__all__ = ["Records", "discretize", "ellipse_geometry", "MAX_RECORDS"]
+
+#: refuse specimens with more records than this before allocating them (the pipeline's peak
+#: memory is about 250 bytes per record: 2.6 M records, 650 MB for a 100 x 100 mm angle interlock)
+MAX_RECORDS = 40_000_000
 
 
 @dataclass
@@ -146,6 +151,10 @@ def discretize(sec: Sections, grid: Grid, n_tows: int) -> Records:
     start = np.zeros(S, dtype=np.int64)
     np.cumsum(count[:-1], out=start[1:])
     R = int(count.sum())
+    if R > MAX_RECORDS:
+        raise LimitError(f"the specimen would have {R:,} occupied (tow, grid point) records; the limit is "
+                         f"{MAX_RECORDS:,} (about {MAX_RECORDS * 250 / 1e9:.0f} GB of working memory): use a "
+                         "coarser grid spacing or a smaller specimen")
     rs = np.repeat(np.arange(S), count)
     col = (np.arange(R) - start[rs]) + col0[rs]
     npr = sec.nperp[rs]

@@ -42,7 +42,9 @@ STAGES = ("trial", "discretize", "edge_retreat", "zorder", "smoothing", "verify"
 def _seed_of(rng):
     """(SeedSequence, seed int or None) from an int / Generator / SeedSequence / None."""
     if isinstance(rng, np.random.SeedSequence):
-        return rng, (int(rng.entropy) if isinstance(rng.entropy, int) and not rng.spawn_key else None)
+        # a fresh copy: spawning children from the caller's object would change it between calls
+        ss = np.random.SeedSequence(entropy=rng.entropy, spawn_key=rng.spawn_key, pool_size=rng.pool_size)
+        return ss, (int(rng.entropy) if isinstance(rng.entropy, int) and not rng.spawn_key else None)
     if isinstance(rng, np.random.Generator):
         # one child sequence drawn from the caller's generator: reproducible for a seeded generator
         return np.random.SeedSequence(int(rng.integers(0, 2 ** 63))), None

@@ -25,7 +25,7 @@ interpenetration or overhang condition can be created.
 
 Notes
 -----
-O(records * recursions) gathers, vectorised; a dense (tows x rows) table of section ids.
+O(records * recursions) gathers, vectorised.
 """
 
 from __future__ import annotations
@@ -48,9 +48,9 @@ def fibre_neighbours(rec: Records, topology, grid, which: np.ndarray | None = No
     whether it exists; ``i1``/``w1`` are None when no tow is oblique to the grid.
     """
     nt = topology.n_tows
-    nrows = max(grid.nx, grid.ny)
-    table = np.full((nt, nrows), -1, dtype=np.int64)
-    table[rec.sec_tow, rec.sec_row] = np.arange(len(rec.sec_count))
+    # sections are sorted by (tow, row) and every tow has one section per marching row
+    # (possibly empty), so section (t, r) is first[t] + r: no dense table needed
+    first = np.searchsorted(rec.sec_tow, np.arange(nt))
     start = rec.sec_start
     rs = rec.rec_sec
     if which is not None:
@@ -74,7 +74,7 @@ def fibre_neighbours(rec: Records, topology, grid, which: np.ndarray | None = No
     for k in (-1, 1):
         rr = r + k
         okr = (rr >= 0) & (rr < nrow_tow)
-        s2 = np.where(okr, table[t, np.clip(rr, 0, nrows - 1)], -1)
+        s2 = np.where(okr, first[t] + rr, -1)
         s2c = np.maximum(s2, 0)
         c0 = rec.sec_col0[s2c]
         cnt = rec.sec_count[s2c]
