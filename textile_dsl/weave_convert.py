@@ -362,6 +362,9 @@ def drawdown_to_tex(D: np.ndarray, *, name: str = "wif_draft", warp_spacing: flo
             if pat is not None:
                 lines.append(f"  crossings {ga.name}/{gb.name} pattern {pat}")
                 continue
+            if T.size == 1:
+                lines.append(f"  crossings {ga.name} {'over' if T[0, 0] > 0 else 'under'} {gb.name}")
+                continue
             head = f"  crossings {ga.name}/{gb.name} ["
             pad = " " * len(head)
             rows = [_row_text(r) for r in T]
@@ -465,9 +468,49 @@ def _height(g) -> float | None:
     return float(np.sqrt(4.0 * A / (np.pi * ar)))
 
 
+def _axis_aligned(g) -> int | None:
+    """0 for a genus along x, 1 along y, None otherwise."""
+    d = ((float(g.direction) + 90.0) % 180.0) - 90.0
+    if abs(d) < 1e-6:
+        return 0
+    if abs(abs(d) - 90.0) < 1e-6:
+        return 1
+    return None
+
+
 def architecture_to_draft(arch) -> WifDraft:
-    """A rising-shed WIF draft weaving ``arch`` (see :func:`architecture_drawdown`)."""
-    D, warp, weft = architecture_drawdown(arch)
-    return draft_from_drawdown(D, warp_spacing=float(warp.spacing), weft_spacing=float(weft.spacing),
-                               warp_thickness=_height(warp), weft_thickness=_height(weft),
-                               title=arch.name)
+    """A rising-shed WIF draft weaving ``arch``.
+
+    Two genera at 90 degrees: the crossing table repeated over
+    ``lcm(R, tows)`` ends and ``lcm(C, tows)`` picks (:func:`architecture_drawdown`).
+    More genera, all along x or y (an imported draft split into several genera,
+    a multi-layer weave): the O^(z) table of the tows of one compiled unit cell,
+    ends = tows along x by increasing y, picks = tows along y by increasing x.
+
+    Raises
+    ------
+    FormatError
+        Genera not along x/y, or a pair of an end and a pick without a crossing rule.
+    """
+    if len(arch.genera) == 2:
+        D, warp, weft = architecture_drawdown(arch)
+        return draft_from_drawdown(D, warp_spacing=float(warp.spacing), weft_spacing=float(weft.spacing),
+                                   warp_thickness=_height(warp), weft_thickness=_height(weft),
+                                   title=arch.name)
+    axes = [_axis_aligned(g) for g in arch.genera]
+    if any(a is None for a in axes) or 0 not in axes or 1 not in axes:
+        raise FormatError(f"WIF export needs warp genera along x and weft genera along y; {arch.name!r} has "
+                          + ", ".join(f"{g.name} at {g.direction:g} deg" for g in arch.genera))
+    from .plots.drawdown import topology_drawdown
+
+    topo = arch.compile(cells=(1, 1))
+    D = topology_drawdown(topo)
+    if np.any(D == 0):
+        raise FormatError(f"WIF export: some warp/weft pairs of {arch.name!r} have no crossing rule "
+                          "(a draft needs over or under at every crossing)")
+    lx, ly = arch.cell
+    hw = [h for g, a in zip(arch.genera, axes) if a == 0 and (h := _height(g)) is not None]
+    hf = [h for g, a in zip(arch.genera, axes) if a == 1 and (h := _height(g)) is not None]
+    return draft_from_drawdown(D, warp_spacing=float(ly) / D.shape[0], weft_spacing=float(lx) / D.shape[1],
+                               warp_thickness=float(np.mean(hw)) if hw else None,
+                               weft_thickness=float(np.mean(hf)) if hf else None, title=arch.name)
