@@ -277,3 +277,30 @@ def test_seed_forms_tiny_grids_and_record_limit(monkeypatch):
     monkeypatch.setattr(disc, "MAX_RECORDS", 100)
     with pytest.raises(LimitError):
         generate(topo, rng=0)
+
+
+@pytest.mark.parametrize("name,cells,gi", [("angle_interlock", (12, 1), 0), ("triaxial_braid", (1, 20), 1)])
+def test_trial_deviations_have_sigma_and_zeta_along_the_tow(name, cells, gi):
+    """Per-tow chains: RMSD sigma and autocorrelation exp(-d/zeta), d measured along the tow
+    (a bias tow's sections are dx/|d_x| apart, not dx)."""
+    from textile_dsl.api import load
+    from textile_dsl.generator.trial import tow_geometry, trial_sections
+
+    topo = load(name).compile(cells=cells)
+    grid = make_grid(topo.size)
+    g = topo.architecture.genera[gi]
+    tows = np.flatnonzero(np.asarray(topo.genus) == gi)
+    devs, step = [], None
+    for seed in range(3):
+        sec, _ = trial_sections(topo, grid, np.random.SeedSequence(seed))
+        for m in tows:
+            devs.append(sec.deviation[1, sec.tow == m])
+            step = tow_geometry(topo, grid, m)[5]
+    x = np.stack([d[:min(map(len, devs))] for d in devs])
+    sigma, zeta = g.sigma("z"), g.zeta("z")
+    assert np.sqrt(np.mean(x ** 2)) == pytest.approx(sigma, rel=0.12)
+    lag = int(round(zeta / step))
+    ac = np.mean(x[:, :-lag] * x[:, lag:]) / np.mean(x ** 2)
+    assert ac == pytest.approx(np.exp(-lag * step / zeta), abs=0.12)
+    if abs(topo.tow_direction[tows[0]][topo.tow_axis[tows[0]]]) < 0.99:
+        assert step > grid.d(int(topo.tow_axis[tows[0]])) * 1.05  # bias tow: longer step
