@@ -70,7 +70,8 @@ def _marching(topo, occ):
 
 
 def test_same_genus_overhang_rule(topo, specimens):
-    """Same-genus tows share material points only where separated in z there and on rows r-1, r+1."""
+    """Same-genus tows share material points only where separated in z there, in one Eq. (6)
+    state along the row, and in the same state at their shared points on rows r-1 and r+1."""
     g = np.asarray(topo.genus)
     for sp in specimens.values():
         o = sp.occ
@@ -80,16 +81,17 @@ def test_same_genus_overhang_rule(topo, specimens):
         a, b = a[same], b[same]
         sep = np.minimum(o.zhi[a], o.zhi[b]) - np.maximum(o.zlo[a], o.zlo[b]) <= 1e-9
         assert np.all(sep)
-        if not len(a):
-            continue
-        # every shared material point of the pair on a neighbouring row is separated too
+        lo_t = np.minimum(o.tow[a], o.tow[b])
+        hi_t = np.maximum(o.tow[a], o.tow[b])
+        first_up = np.where(o.tow[a] == lo_t, o.zlo[a] >= o.zhi[b] - 1e-9, o.zlo[b] >= o.zhi[a] - 1e-9)
         _, row, _ = _marching(topo, o)
-        pair = o.tow[a].astype(np.int64) * 10 ** 6 + o.tow[b]
-        key = {(p, r) for p, r in zip(pair.tolist(), row[a].tolist())}
-        for p, r in key:
+        states = {}
+        for p, q, r, u in zip(lo_t.tolist(), hi_t.tolist(), row[a].tolist(), first_up.tolist()):
+            states.setdefault((p, q, r), set()).add(u)
+        for (p, q, r), st in states.items():
+            assert len(st) == 1
             for rn in (r - 1, r + 1):
-                sel = (pair == p) & (row[a] == rn)
-                assert np.all(sep[sel])
+                assert states.get((p, q, rn), st) == st
 
 
 def _section_areas(topo, occ, grid):

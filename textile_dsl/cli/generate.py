@@ -101,6 +101,9 @@ def handler(args) -> int:
     tune_allocator()
     arch = load(resolve_architecture(args.file))
     topo = arch.compile(**specimen_size_from_args(args))
+    if args.procedure == "cross-correlated" and not arch.correlations:
+        print(f"note: {arch.name} has no 'correlation' rules; the cross-correlated procedure is the "
+              "same as markov for it", file=sys.stderr)
     bar = None
     callback = None
     if sys.stderr.isatty():

@@ -113,7 +113,8 @@ def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", ke
     # dense int8 arrays, or the compiler's lazy OrderingRules (same [m, n] array lookups)
     Oz = topology.Oz.astype(np.int8, copy=False) if isinstance(topology.Oz, np.ndarray) else topology.Oz
     Orho = topology.Orho.astype(np.int8, copy=False) if isinstance(topology.Orho, np.ndarray) else topology.Orho
-    stats: dict = {"tows": nt, "grid": (g.nx, g.ny), "procedure": procedure}
+    stats: dict = {"tows": nt, "grid": (g.nx, g.ny), "procedure": procedure,
+                   "correlation_rules": len(topology.architecture.correlations)}
 
     def report(stage, t):
         times[stage] = time.perf_counter() - t
