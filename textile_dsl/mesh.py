@@ -481,48 +481,71 @@ def build_mesh(spec: Specimen, *, min_thickness: float = 1e-4, smooth_edges: boo
     is_hex = count == 4
     is_wedge = count == 3
 
+    corner = corner.astype(np.int32) if P < 2**31 - 1 else corner
     hex_rows = corner[is_hex]
-    hexa = np.concatenate([2 * hex_rows, 2 * hex_rows + 1], axis=1)
     wc = corner[is_wedge]
     missing = np.argmin(wc >= 0, axis=1)  # first (only) unoccupied corner
-    cyc = (missing[:, None] + np.array([1, 2, 3])[None, :]) % 4
-    tri = np.take_along_axis(wc, cyc, axis=1)
-    wed = np.concatenate([2 * tri, 2 * tri + 1], axis=1)
+    tri = np.take_along_axis(wc, (missing[:, None] + np.array([1, 2, 3])[None, :]) % 4, axis=1)
+    del corner
 
-    # nodes of all kept points, then compaction to the used ones
-    pts = np.empty((2 * P, 3))
-    pts[0::2, 0] = x[I]; pts[1::2, 0] = x[I]
-    pts[0::2, 1] = y[J]; pts[1::2, 1] = y[J]
-    pts[0::2, 2] = occ.zlo; pts[1::2, 2] = occ.zhi
-    used = np.zeros(2 * P, bool)
-    used[hexa.ravel()] = True
-    used[wed.ravel()] = True
-    new_id = np.cumsum(used) - 1
-    isolated = int(P - used[0::2].sum())
-    points = pts[used]
-    node_tow = np.repeat(occ.tow, 2)[used].astype(np.int32)
-    hexa = new_id[hexa]
-    wed = new_id[wed]
-    point_node = np.where(used.reshape(P, 2), new_id.reshape(P, 2), -1)  # (P, 2): bottom/top node of a point
+    # nodes: a bottom and a top node for every point used by an element (isolated points get none)
+    used = np.zeros(P, bool)
+    used[hex_rows.ravel()] = True
+    used[tri.ravel()] = True
+    rank = np.cumsum(used, dtype=np.int64) - 1
+    isolated = int(P - np.count_nonzero(used))
+    ku = np.flatnonzero(used)
+    points = np.empty((2 * len(ku), 3))
+    points[0::2, 0] = x[I[ku]]
+    points[1::2, 0] = points[0::2, 0]
+    points[0::2, 1] = y[J[ku]]
+    points[1::2, 1] = points[0::2, 1]
+    points[0::2, 2] = occ.zlo[ku]
+    points[1::2, 2] = occ.zhi[ku]
+    node_tow = np.repeat(occ.tow[ku], 2).astype(np.int32)
+    del ku
+
+    def _conn(rows):
+        out = np.empty((len(rows), 2 * rows.shape[1]), np.int64)
+        b = rank[rows]
+        np.multiply(b, 2, out=out[:, :rows.shape[1]])
+        np.add(out[:, :rows.shape[1]], 1, out=out[:, rows.shape[1]:])
+        return out
+
+    hexa = _conn(hex_rows)
+    wed = _conn(tri)
+    del tri
+    point_node = np.where(used[:, None], 2 * rank[:, None] + np.array([0, 1]), -1)  # (P, 2) bottom/top node
+    del rank, used
 
     elem_tow = np.concatenate([c_t[is_hex], c_t[is_wedge]]).astype(np.int32)
-    elem_cell = np.concatenate([np.stack([c_i[is_hex], c_j[is_hex]], 1),
-                                np.stack([c_i[is_wedge], c_j[is_wedge]], 1)]).astype(np.int32)
-    elem_missing = np.concatenate([np.full(int(is_hex.sum()), -1), missing]).astype(np.int8)
+    elem_cell = np.empty((len(elem_tow), 2), np.int32)
+    nh = int(is_hex.sum())
+    elem_cell[:nh, 0], elem_cell[:nh, 1] = c_i[is_hex], c_j[is_hex]
+    elem_cell[nh:, 0], elem_cell[nh:, 1] = c_i[is_wedge], c_j[is_wedge]
+    elem_missing = np.concatenate([np.full(nh, -1), missing]).astype(np.int8)
     corner_rows = np.concatenate([hex_rows, wc])
+    del hex_rows, wc, c_t, c_i, c_j
 
     # fibre direction: mean of the tangents of the element's two sections
     tang, present = section_tangents(spec, occ, window=fibre_window)
+    np.nan_to_num(tang, copy=False)
     tax = np.asarray(topo.tow_axis, np.int64)[elem_tow]
     s0 = np.where(tax == 0, elem_cell[:, 0], elem_cell[:, 1]).astype(np.int64)
-    f = np.nan_to_num(tang[elem_tow, s0]) + np.nan_to_num(tang[elem_tow, s0 + 1])
-    nrm = np.linalg.norm(f, axis=1, keepdims=True)
-    nominal = np.concatenate([np.asarray(topo.tow_direction, float)[elem_tow], np.zeros((len(elem_tow), 1))], 1)
-    f = np.where(nrm > 0, f / np.where(nrm > 0, nrm, 1.0), nominal)
+    del tax
+    f = tang[elem_tow, s0]
+    f += tang[elem_tow, s0 + 1]
+    del s0
+    nrm = np.linalg.norm(f, axis=1)
+    bad = nrm <= 0
+    f /= np.where(bad, 1.0, nrm)[:, None]
+    if bad.any():
+        f[bad, :2] = np.asarray(topo.tow_direction, float)[elem_tow[bad]]
+        f[bad, 2] = 0.0
+    del nrm, bad
 
-    mesh = TowMesh(points=points, node_tow=node_tow, hexahedra=hexa.astype(np.int64),
-                   wedges=wed.astype(np.int64), elem_tow=elem_tow, elem_cell=elem_cell,
-                   elem_missing=elem_missing, elem_fibre=f,
+    mesh = TowMesh(points=points, node_tow=node_tow, hexahedra=hexa, wedges=wed, elem_tow=elem_tow,
+                   elem_cell=elem_cell,                   elem_missing=elem_missing, elem_fibre=f,
                    tow_names=np.asarray(topo.tow_names, dtype=str),
                    genus_names=np.asarray(topo.genus_names, dtype=str),
                    tow_genus=np.asarray(topo.genus, np.int32), grid_x=x, grid_y=y,
