@@ -304,3 +304,24 @@ def test_trial_deviations_have_sigma_and_zeta_along_the_tow(name, cells, gi):
     assert ac == pytest.approx(np.exp(-lag * step / zeta), abs=0.12)
     if abs(topo.tow_direction[tows[0]][topo.tow_axis[tows[0]]]) < 0.99:
         assert step > grid.d(int(topo.tow_axis[tows[0]])) * 1.05  # bias tow: longer step
+
+
+def test_break_cycles_drops_the_thinnest_edge_sliver_and_keeps_areas():
+    from textile_dsl.generator.cycles import break_cycles
+
+    # tows 0, 1, 2 (three genera) share column 2 of row 0; O^(z) is cyclic 0 > 1 > 2 > 0
+    Oz = np.array([[0, 1, -1], [-1, 0, 1], [1, -1, 0]], np.int8)
+    rec = _records([(0, 0, 0, [(0.0, 0.1)] * 3),                  # columns 0..2: col 2 is its edge
+                    (1, 0, 2, [(0.0, 0.002)] + [(0.0, 0.1)] * 2),  # columns 2..4: thin edge sliver at 2
+                    (2, 0, 1, [(0.0, 0.1)] * 3)])                 # columns 1..3: col 2 is interior
+    area0 = rec.sec_area.copy()
+    out, info = break_cycles(rec, Oz, ny=10)
+    assert info["cycle_points"] == 1 and info["cycle_records_removed"] == 1
+    assert not np.any((out.tow == 1) & (out.j == 2))  # the sliver gave way
+    assert out.sec_col0[1] == 3 and out.sec_count[1] == 2
+    np.testing.assert_allclose(out.section_area(), area0, rtol=1e-12)
+    # an acyclic point is left alone
+    Oz2 = np.array([[0, 1, 1], [-1, 0, 1], [-1, -1, 0]], np.int8)
+    out2, info2 = break_cycles(_records([(0, 0, 0, [(0.0, 0.1)] * 3), (1, 0, 2, [(0.0, 0.002)] * 3),
+                                         (2, 0, 1, [(0.0, 0.1)] * 3)]), Oz2, ny=10)
+    assert info2["cycle_points"] == 0 and len(out2.tow) == 9

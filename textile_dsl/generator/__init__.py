@@ -6,6 +6,7 @@ Modules (the pipeline's steps, Fig. 10 of Rinaldi et al. 2012):
 - :mod:`.trial`: trial sections, systematic profiles + Markov-chain deviations, cross-correlation;
 - :mod:`.discretize`: ellipses -> sparse z-interval records, area-conserving (Appendix A);
 - :mod:`.edge_retreat`: rho-ordering by edge retreat + area-restoring dilation (3.3(b), 3.4(a));
+- :mod:`.cycles`: breaks rare O^(z) cycles among tows cohabiting a point (before z-ordering);
 - :mod:`.zorder`: z-ordering at multiply occupied points (3.3(c), 3.4(b)), vectorised;
 - :mod:`.smoothing`: constrained along-fibre smoothing of the corrections (3.4(c));
 - :mod:`.verify`: interpenetration / ordering checks;

@@ -7,7 +7,8 @@ Steps, in this order (each a function of its own module):
 2. ``discretize``   elliptical sections -> z-intervals at grid points (Appendix A, area-conserving);
 3. ``edge_retreat`` rho-ordering of same-genus tows + linear z-dilation restoring section areas;
 4. ``zorder``       z-ordering at multiply occupied points, contiguous re-stacking
-                    (lengths and centre of mass unchanged);
+                    (lengths and centre of mass unchanged), after ``cycles`` has removed the
+                    rare O^(z) cycles among cohabiting tows (thinnest edge sliver gives way);
 5. ``smoothing``    modified moving-box smoothing of the z surfaces along the fibre direction,
                     constrained so that no interpenetration or ordering error can be re-created;
 6. ``verify``       final check: no interpenetration; O^(z) obeyed; contacts tagged.
@@ -24,6 +25,7 @@ import numpy as np
 
 from ..errors import GeneratorError, OptionError
 from ..specimen import CONTACT_ABUTMENT, CONTACT_Z, Occupancy, Specimen
+from .cycles import break_cycles
 from .discretize import discretize
 from .edge_retreat import edge_retreat
 from .grid import make_grid
@@ -140,8 +142,10 @@ def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", ke
     rec, abut, info = edge_retreat(rec, genus, Orho)
     stats.update(info)
     report("edge_retreat", t)
-    # 4. z-ordering
+    # 4. z-ordering (after breaking O^(z) cycles among cohabiting tows, if any)
     t = time.perf_counter()
+    rec, info = break_cycles(rec, Oz, g.ny)
+    stats.update(info)
     key = rec.i.astype(np.int64) * g.ny + rec.j
     rec.zlo, rec.zhi, info = zorder(rec.zlo, rec.zhi, rec.tow, key, Oz, genus)
     stats.update(info)

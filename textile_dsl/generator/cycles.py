@@ -1,0 +1,114 @@
+"""Step 4a: break O^(z) cycles among the tows cohabiting a grid point, before z-ordering.
+
+O^(z) is a relation between pairs of tows at their crossover; it is not transitive
+(Section 2.1(a)).  Where three or more tows happen to share a grid point, their pairwise
+rules can form a cycle (e.g. in a triaxial braid: plus over axial, axial over minus, and
+minus over plus at an odd crossover whose edge slivers reach an axial tow).  No stacking
+satisfies a cycle; the paper notes that such conflicts "virtually never occur" with real
+data, as they need re-entrant sections.  Here they come from the thin edge slivers of
+discretised ellipses, so each cyclic point is resolved geometrically: the thinnest member
+of the cycle whose record is at an edge of its section gives up the point (the record is
+dropped, the section stays contiguous), and that section is dilated uniformly in z about
+its mid-surface so that its area is unchanged.  Repeated until no point has a cycle.
+Cycles are found with the transitive closure of the (P, k, k) "above" matrices of each
+batch of k-tow points (k >= 3), as in :mod:`.zorder`.
+
+Notes
+-----
+O(sum over points with k >= 3 of k^3 log k); only sections that lose a record are touched.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .discretize import Records
+from .zorder import group_points, size_classes
+
+__all__ = ["break_cycles"]
+
+MAX_PASSES = 8
+
+
+def _cyclic(O: np.ndarray) -> np.ndarray:
+    """(P, k) mask of members lying on a directed cycle of the relation O == +1."""
+    A = O == 1
+    C = A.copy()
+    k = A.shape[1]
+    for _ in range(max(1, int(np.ceil(np.log2(max(k, 2))))) + 1):
+        Cf = C.astype(np.float32)
+        C = C | (np.matmul(Cf, Cf) > 0)
+    return np.einsum("pii->pi", C)
+
+
+def break_cycles(rec: Records, Oz, ny: int):
+    """Remove cyclic O^(z) conflicts at grid points (see module docstring).
+
+    Returns
+    -------
+    Records, dict
+        Records (a subset; sections stay contiguous) and counters
+        ``cycle_points`` (points that had a cycle), ``cycle_records_removed`` and
+        ``cycle_unresolved`` (cyclic points none of whose cyclic members is a section edge).
+    """
+    info = {"cycle_points": 0, "cycle_records_removed": 0, "cycle_unresolved": 0}
+    for p in range(MAX_PASSES):
+        key = rec.i.astype(np.int64) * ny + rec.j
+        order, starts, sizes = group_points(key)
+        if not np.any(sizes >= 3):
+            break
+        rs = rec.rec_sec
+        start = rec.sec_start
+        pos = np.arange(len(rs)) - start[rs]
+        at_edge = (pos == 0) | (pos == rec.sec_count[rs] - 1)
+        thick = rec.zhi - rec.zlo
+        drop = []
+        unresolved = 0
+        for k, I in size_classes(order, starts, sizes, kmin=3):
+            T = rec.tow[I]
+            cyc = _cyclic(Oz[T[:, :, None], T[:, None, :]])
+            bad = cyc.any(axis=1)
+            if not bad.any():
+                continue
+            Ib, cb = I[bad], cyc[bad]
+            cand = cb & at_edge[Ib]
+            score = np.where(cand, thick[Ib], np.inf)
+            best = np.argmin(score, axis=1)
+            ok = np.isfinite(score[np.arange(len(Ib)), best])
+            if p == 0:
+                info["cycle_points"] += int(bad.sum())
+            unresolved += int((~ok).sum())
+            drop.append(Ib[np.arange(len(Ib)), best][ok])
+        drop = np.unique(np.concatenate(drop)) if drop else np.zeros(0, np.int64)
+        if len(drop) == 0:
+            info["cycle_unresolved"] = unresolved
+            break
+        # a section may lose both edge records in one pass; at least one record always stays
+        keep = np.ones(len(rs), bool)
+        keep[drop] = False
+        S = len(rec.sec_count)
+        kept = np.bincount(rs, weights=keep, minlength=S)
+        lost_all = (kept == 0) & (rec.sec_count > 0)
+        if lost_all.any():
+            keep[drop[lost_all[rs[drop]]]] = True  # restore: never empty a section here
+        col = rec.col(rs)
+        dropped_first = np.zeros(S, bool)
+        dropped_first[rs[~keep & (pos == 0)]] = True
+        new_count = np.bincount(rs, weights=keep, minlength=S).astype(np.int64)
+        new_col0 = np.where(dropped_first, rec.sec_col0 + 1, rec.sec_col0)
+        info["cycle_records_removed"] += int((~keep).sum())
+        touched = np.zeros(S, bool)
+        touched[rs[~keep]] = True
+        rec = rec.subset(keep, new_col0, new_count)
+        # uniform dilation of the touched sections back to their target areas
+        cur = rec.section_area()
+        fac = np.ones(S)
+        okf = touched & (cur > 0)
+        fac[okf] = rec.sec_area[okf] / cur[okf]
+        rs2 = rec.rec_sec
+        f = fac[rs2]
+        mid = 0.5 * (rec.zlo + rec.zhi)
+        half = 0.5 * (rec.zhi - rec.zlo) * f
+        rec.zlo, rec.zhi = mid - half, mid + half
+        del col
+    return rec, info
