@@ -128,6 +128,8 @@ def write_msh(path: str | os.PathLike, specimen, *, binary: bool = False, **opti
     """
     import meshio
 
+    from .abaqus import write_rows
+
     opts = dict(options)
     mesh = mesh_of(specimen, opts)
     _check_left(opts, "Gmsh")
@@ -151,8 +153,9 @@ def write_msh(path: str | os.PathLike, specimen, *, binary: bool = False, **opti
                 for name, blocks in extra.items():
                     data = np.concatenate([np.asarray(b).reshape(len(b), -1) for b in blocks])
                     fh.write(f'$ElementData\n1\n"{name}"\n1\n0.0\n3\n0\n{data.shape[1]}\n{len(data)}\n')
-                    fmt = ["%d"] + (["%d"] if data.dtype.kind in "iu" else ["%.9g"]) * data.shape[1]
-                    np.savetxt(fh, np.column_stack([tags, data]), fmt=fmt)
+                    f1 = "%d" if data.dtype.kind in "iu" else "%.9g"
+                    write_rows(fh, " ".join(["%d"] + [f1] * data.shape[1]) + "\n",
+                               [tags] + [data[:, k] for k in range(data.shape[1])])
                     fh.write("$EndElementData\n")
     return mesh
 
