@@ -21,15 +21,29 @@ __all__ = ["register", "handler", "tune_allocator"]
 
 
 def tune_allocator() -> bool:
-    """Keep freed large blocks in glibc's heap instead of returning them to the OS.
+    """Cheaper memory for this CLI process: fewer page faults, no transparent-huge-page compaction.
 
-    The generator allocates and frees many arrays of one float per record; with glibc's
+    The generator allocates and frees many arrays of one float per record.  With glibc's
     defaults each one above the mmap threshold is a fresh mapping whose pages fault in
-    again (costly in VMs: 2-3x the wall time of a 100 x 100 mm panel, see
-    docs/performance.md).  Raising M_MMAP_THRESHOLD / M_TRIM_THRESHOLD for this CLI process
-    only is equivalent to ``MALLOC_MMAP_THRESHOLD_=1073741824 MALLOC_TRIM_THRESHOLD_=...``.
-    Returns True when applied (glibc found), False otherwise (no effect elsewhere).
+    again, and numpy marks large arrays ``MADV_HUGEPAGE``, which makes the kernel compact
+    memory synchronously when THP defrag is "madvise".  Both are costly in VMs (2-3x the wall
+    time of a 100 x 100 mm panel, see docs/performance.md).  This raises glibc's
+    M_MMAP_THRESHOLD / M_TRIM_THRESHOLD (as ``MALLOC_MMAP_THRESHOLD_=1073741824
+    MALLOC_TRIM_THRESHOLD_=2147483647`` would) and turns numpy's huge-page advice off (as
+    ``NUMPY_MADVISE_HUGEPAGE=0``), for this process only; the library never does it.
+    Returns True when the glibc part applied, False otherwise.
     """
+    try:
+        import numpy as np
+
+        for mod in ("numpy._core.multiarray", "numpy.core.multiarray"):
+            fn = getattr(__import__(mod, fromlist=["_set_madvise_hugepage"]), "_set_madvise_hugepage", None)
+            if fn is not None:
+                fn(False)
+                break
+        del np
+    except (ImportError, AttributeError):
+        pass
     try:
         import ctypes
         import ctypes.util
