@@ -42,6 +42,9 @@ def test_zero_interpenetration_and_zorder(topo, specimens):
 def test_trial_tows_interpenetrate(topo, specimens):
     """The corrections are exercised: every trial specimen has errors, the output none."""
     for (s, p), sp in specimens.items():
+        for o in (sp.occ, sp.trial):  # both sorted by (tow, i, j), one record per (tow, point)
+            key = (o.tow.astype(np.int64) * len(sp.x) + o.i) * len(sp.y) + o.j
+            assert np.all(np.diff(key) > 0)
         c = _check(topo, sp.trial, len(sp.y))
         assert c["overlaps"] > 0
         assert sp.stats["zorder_points"] > 0

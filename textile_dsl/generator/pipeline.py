@@ -73,6 +73,13 @@ def _contacts(tow, i, j, zlo, zhi, groups):
     return np.concatenate(out).astype(np.int32)
 
 
+def _sorted_occupancy(rec, g) -> Occupancy:
+    """Copy of the records as an Occupancy sorted by (tow, i, j) (one int64 key, one argsort)."""
+    key = (rec.tow.astype(np.int64) * g.nx + rec.i) * g.ny + rec.j
+    o = np.argsort(key)
+    return Occupancy(rec.tow[o], rec.i[o], rec.j[o], rec.zlo[o], rec.zhi[o])
+
+
 def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", keep_trial=False,
              callback=None) -> Specimen:
     """Generate one corrected virtual specimen.
@@ -133,8 +140,7 @@ def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", ke
     # 2. discretisation
     t = time.perf_counter()
     rec = discretize(sec, g, nt)
-    trial = Occupancy(rec.tow.copy(), rec.i.copy(), rec.j.copy(), rec.zlo.copy(), rec.zhi.copy()) \
-        if keep_trial else None
+    trial = _sorted_occupancy(rec, g) if keep_trial else None
     stats["trial_records"] = len(rec.tow)
     report("discretize", t)
     # 3. rho-ordering: edge retreat + dilation
@@ -194,7 +200,8 @@ def generate(topology, grid=None, spacing=None, rng=None, procedure="markov", ke
     stats.update({
         "records": len(occ), "occupied_points": int(npts), "contacts": int(len(contacts)),
         "abutments": int(len(ab)),
-        "corrections": int(stats.get("edge_retreat_rows", 0) + stats.get("zorder_points", 0)),
+        "corrections": int(stats.get("edge_retreat_rows", 0) + stats.get("zorder_points", 0)
+                           + stats.get("cycle_records_removed", 0)),
         "times": times, "time_s": time.perf_counter() - t0,
     })
     return Specimen(topology=topology, x=g.x, y=g.y, occ=occ, trial=trial, contacts=contacts, seed=seed,
