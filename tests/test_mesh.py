@@ -268,6 +268,11 @@ def test_generated_specimens_mesh_cleanly(name, cells, grid):
     # piece at a specimen corner (bias tows) has a large perimeter / area ratio, hence the looser bound
     assert (vp.sum() - vm.sum()) / vp.sum() < 0.06
     assert np.all(rel < 0.25), rel.max()
+    # reported tow volume fraction: total mesh volume over the nodes' bounding box
+    summ = m.summary()
+    lo, hi = m.bounds()
+    np.testing.assert_allclose(summ["tow_volume_fraction_of_bounding_box"], vm.sum() / np.prod(hi - lo))
+    assert 0.1 < summ["tow_volume_fraction_of_bounding_box"] < 0.9
     # every tow present is one body: its elements' node graph is connected
     conn = [(m.hexahedra, m.elem_tow[:m.n_hex], 0), (m.wedges, m.elem_tow[m.n_hex:], m.n_hex)]
     g = nx.Graph()
