@@ -465,3 +465,17 @@ def test_plot_drawdown_png(tmp_path):
     table, title = drawdown_of(DATA / "fiberworks_two_color_single_treadles.wif")
     p = save_drawdown_png(table, tmp_path / "d.png", title=title)
     assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_textile_name_comes_from_the_title_without_path_or_extension():
+    tex = draft_to_tex(read_wif(DATA / "dbweave_schort.wif"))
+    assert "\ntextile schort {" in tex
+
+
+def test_oversized_draft_is_refused_before_the_drawdown_is_built():
+    n = 5000
+    text = ("[WIF]\nVersion=1.1\n[WEAVING]\nShafts=2\n[THREADING]\n"
+            + "".join(f"{e}={e % 2 + 1}\n" for e in range(1, n + 1))
+            + "[LIFTPLAN]\n" + "".join(f"{p}={p % 2 + 1}\n" for p in range(1, n + 1)))
+    with pytest.raises(FormatError, match="5000 ends x 5000 picks"):
+        parse_wif(text, "big.wif")

@@ -204,8 +204,10 @@ def _num(v: float) -> str:
 
 
 def _ident(text: str, default: str = "wif_draft") -> str:
-    s = re.sub(r"[^A-Za-z0-9_]+", "_", text or "").strip("_")
-    s = re.sub(r"\.(wif|dtx)$", "", s, flags=re.I)
+    """An identifier from a title: last path component, extension dropped, other characters -> _."""
+    base = re.split(r"[\\/]", (text or "").strip())[-1]
+    base = re.sub(r"\.[A-Za-z0-9]{1,4}$", "", base)
+    s = re.sub(r"[^A-Za-z0-9_]+", "_", base).strip("_")
     if not s:
         s = default
     if not re.match(r"[A-Za-z_]", s):

@@ -30,12 +30,12 @@ def _import(args) -> int:
     out = Path(args.output) if args.output else src.with_suffix(".tex")
     if out.resolve() == src.resolve():
         raise OptionError(f"the output {str(out)!r} would overwrite the input draft")
-    with atomic_path(out) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    if args.check:
+    if args.check:  # re-read before writing: a file we cannot parse back is never left behind
         from ..parser import parse_architecture
 
         parse_architecture(text, filename=str(out))
+    with atomic_path(out) as tmp:
+        tmp.write_text(text, encoding="utf-8")
     if not args.quiet:
         for n in draft.notes:
             print(f"note: {n}", file=sys.stderr)

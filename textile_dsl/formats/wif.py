@@ -50,6 +50,7 @@ __all__ = [
     "draft_from_drawdown",
     "UNITS_MM",
     "MAX_THREADS",
+    "MAX_CELLS",
 ]
 
 #: length units of WIF ``Units=`` in mm (a decipoint is 1/720 inch)
@@ -62,6 +63,8 @@ _UNIT_ALIASES = {
 }
 #: refuse drafts with more ends or picks than this (LimitError-like, as a FormatError)
 MAX_THREADS = 20000
+#: refuse drafts with more crossings (ends x picks) than this
+MAX_CELLS = 16_000_000
 _TRUE = {"true", "yes", "on", "1", "y", "t"}
 _FALSE = {"false", "no", "off", "0", "n", "f"}
 
@@ -491,6 +494,9 @@ def parse_wif(text: str | bytes, source: str = "<wif>") -> WifDraft:
         raise FormatError(f"{_where(source, picks_sec)} the {picks_sec.name.lower()} moves no shafts at any pick")
     if n_picks < max(picks_d):
         notes.append(f"[{picks_sec.name}] picks {n_picks + 1}..{max(picks_d)} move no shafts; dropped")
+    if n_ends * n_picks > MAX_CELLS:
+        raise FormatError(f"{source}:{thr_sec.line}: [THREADING] the draft has {n_ends} ends x {n_picks} picks, "
+                          f"more than the {MAX_CELLS} crossings textile-dsl reads")
     for ts, n, what in ((warp, n_ends, "ends"), (weft, n_picks, "picks")):
         if ts.threads is not None and ts.threads != n:
             if ts.threads > n:
