@@ -253,9 +253,7 @@ def _interpenetration(spec) -> float:
 
 
 @pytest.mark.skipif(not _HAVE_GENERATOR, reason="generator not available yet")
-@pytest.mark.parametrize("label,args", [p for p in PATTERNS if p[0] in
-                                        ("plain", "twill 2/1 right", "satin 5 move 2", "satin 4", "basket 2")],
-                         ids=lambda p: p if isinstance(p, str) else "")
+@pytest.mark.parametrize("label,args", PATTERNS, ids=[p[0] for p in PATTERNS])
 def test_pattern_generates_without_interpenetration(label, args):
     from textile_dsl.parser import parse_architecture
 

@@ -321,7 +321,7 @@ def test_non_interlaced_draft_is_refused():
 
 @pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
 def test_real_file_imports_checks_and_generates(path):
-    from textile_dsl.checker import check_architecture
+    from textile_dsl.checker import check_topology
     from textile_dsl.parser import parse_architecture
     from textile_dsl.plots.drawdown import topology_drawdown
 
@@ -330,7 +330,7 @@ def test_real_file_imports_checks_and_generates(path):
     topo = arch.compile(cells=(1, 1))
     assert np.array_equal(topology_drawdown(topo), reduce_drawdown(draft.drawdown()))
     assert _geometry_agrees(topo)
-    report = check_architecture(arch, cells=(1, 1))
+    report = check_topology(topo)
     assert report.ok, report.format()
     try:
         from textile_dsl.generator import generate
