@@ -200,7 +200,7 @@ def _phase_form(g: _GenusPlan) -> tuple[int, int] | None:
 def _num(v: float) -> str:
     if abs(v) < 5e-13:
         v = 0.0
-    return f"{v:.6g}"
+    return f"{v:.7g}"
 
 
 def _ident(text: str, default: str = "wif_draft") -> str:
@@ -346,7 +346,12 @@ def drawdown_to_tex(D: np.ndarray, *, name: str = "wif_draft", warp_spacing: flo
             out.append(f"    period {_num(period)} mm")
             out.append("    phases [" + ", ".join(_num(s * sp_cross) for s in g.shifts) + "] mm")
         out.append(f"    section area {_num(area)} mm2 aspect {_num(width / height)} angle 0 deg")
-        pts = ", ".join(f"{_num((c + 0.5) * sp_cross)}: {_num(amp * v)}" for c, v in enumerate(g.base))
+        b = np.asarray(g.base)
+        # inside a float the profile is flat: keep only the first and last crossing of each run
+        keep = ~((np.roll(b, 1) == b) & (np.roll(b, -1) == b))
+        if not keep.any():
+            keep[0] = True
+        pts = ", ".join(f"{_num((c + 0.5) * sp_cross)}: {_num(amp * b[c])}" for c in np.flatnonzero(keep))
         out.append(f"    profile z [{pts}]")
         out.append("  }")
         return out
