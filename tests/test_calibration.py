@@ -178,3 +178,21 @@ def test_curve_calibration_removes_a_correction_shift(monkeypatch):
     assert cal.genus("warp").profile("z")(phi) == pytest.approx(arch.genus("warp").profile("z")(phi) - shift,
                                                                  abs=1e-5)
     assert "curve" in before_after_table(res)
+
+
+def test_cli_calibrate_real_run_writes_files(tmp_path, capsys):
+    """A real (tiny) run: one iteration cannot converge -> exit 1, clear message, files still written."""
+    from textile_dsl.cli import main
+
+    out = tmp_path / "pw.tex"
+    rc = main(["calibrate", "plain_weave", "-n", "3", "--workers", "1", "--quiet", "--max-iter", "1",
+               "--tol-sigma", "0.0001", "-o", str(out)])
+    assert rc == 1
+    err = capsys.readouterr().err
+    assert "not converged after 1 iterations" in err
+    text = out.read_text()
+    assert text.startswith("# NOT CONVERGED")
+    cal = load(text, filename="pw.tex")
+    assert cal.genus("warp").stochastic["xi"].sigma == pytest.approx(0.02)  # iteration 0 = the targets
+    assert "| warp | xi |" in (tmp_path / "pw.md").read_text()
+    assert main(["calibrate", "plain_weave", "--variables", "width", "-o", str(out)]) == 2

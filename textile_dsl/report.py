@@ -71,7 +71,7 @@ def comparison_rows(collation, arch, variables=None) -> list[dict]:
     return rows
 
 
-def curve_rows(collation, variables=LOCUS, trial=None) -> list[dict]:
+def curve_rows(collation, variables=LOCUS, trial=None, reference=None) -> list[dict]:
     """Deviation of the output systematic curves from the input, per genus, in tow thicknesses.
 
     ``max_abs``: max over the period of |output - input|; ``max_se``: the largest
@@ -79,18 +79,24 @@ def curve_rows(collation, variables=LOCUS, trial=None) -> list[dict]:
     noise-corrected RMS of output - input (:meth:`GenusCollation.curve_bias`);
     ``max_vs_trial``: max |final - trial| when the trial collation of the same
     ensemble is given (same random numbers, so the sampling noise largely cancels
-    and what is left is the effect of the corrections).
+    and what is left is the effect of the corrections).  ``reference``: an Architecture whose
+    profiles are the target curves (default: the ensemble's own input profiles; give the
+    original file when the ensemble ran with calibrated profiles).
     """
     rows = []
     for name, gc in collation.genera.items():
         for v in variables:
             if v not in gc.curves:
                 continue
-            err = gc.curve_error(v)
+            ref = gc.input_curves[v] if reference is None else \
+                np.asarray(reference.genus(name).profile(v)(gc.phi), float)
+            diff = gc.curves[v] - ref
+            err = float(np.nanmax(np.abs(diff)))
+            bias = float(np.sqrt(max(0.0, np.nanmean(diff ** 2) - np.nanmean(gc.curve_se[v] ** 2))))
             t = gc.thickness
             row = {"genus": name, "variable": v, "max_abs": _f(err), "thickness": _f(t),
                    "relative_to_thickness": _f(err / t), "max_se": _f(np.nanmax(gc.curve_se[v])),
-                   "bias_rms": _f(gc.curve_bias(v)), "max_vs_trial": None}
+                   "bias_rms": _f(bias), "max_vs_trial": None}
             if trial is not None and name in trial.genera and v in trial.genera[name].curves:
                 row["max_vs_trial"] = _f(gc.curve_error(v, trial.genera[name].curves[v]))
             rows.append(row)
@@ -98,13 +104,13 @@ def curve_rows(collation, variables=LOCUS, trial=None) -> list[dict]:
 
 
 def acceptance(collation, arch, sigma_tol: float, zeta_tol: float, curve_tol: float = 0.02,
-               variables=LOCUS, trial=None) -> dict:
+               variables=LOCUS, trial=None, reference=None) -> dict:
     """Pass/fail of every (genus, locus variable) against the tolerances (issue 5, section 6)."""
     rows = comparison_rows(collation, arch, variables)
     for r in rows:
         r["sigma_ok"] = r["sigma_err"] is not None and abs(r["sigma_err"]) <= sigma_tol
         r["zeta_ok"] = r["zeta_err"] is not None and abs(r["zeta_err"]) <= zeta_tol
-    crows = curve_rows(collation, variables, trial)
+    crows = curve_rows(collation, variables, trial, reference)
     for r in crows:
         r["ok"] = r["relative_to_thickness"] is not None and r["relative_to_thickness"] <= curve_tol
     ok = all(r["sigma_ok"] and r["zeta_ok"] for r in rows) and all(r["ok"] for r in crows)
@@ -229,6 +235,13 @@ def figure_histograms(path, collation, arch, variables=("xi", "z", "area"), titl
             data = gc.specimen_sigma[v] if what == "sigma" else gc.specimen_zeta[v]
             data = data[np.isfinite(data)]
             target = g.sigma(v) if what == "sigma" else g.zeta(v)
+            if what == "zeta" and data.size:  # single-specimen zeta of short tows can be extrapolated far
+                hi = 4.0 * target
+                over = int(np.count_nonzero(data > hi))
+                data = data[data <= hi]
+                if over:
+                    ax.text(0.97, 0.95, f"{over} > {hi:.3g} mm", transform=ax.transAxes, ha="right", va="top",
+                            fontsize=7)
             if data.size:
                 ax.hist(data, bins=20, color="tab:gray", edgecolor="white")
             ax.axvline(target, color="k", lw=2, label="target")

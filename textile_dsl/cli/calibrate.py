@@ -7,7 +7,6 @@ Example::
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from .._util import atomic_path
@@ -86,7 +85,7 @@ def run(args) -> int:
     hist = ["| iteration | max error / tolerance |", "|---|---|"]
     hist += [f"| {h['iteration']} | {h['max_error']:.2f} |" for h in res.history]
     body = (f"# Calibration of {arch.name}\n\n{res.message}\n\n"
-            f"Command: `textile-dsl calibrate {' '.join(sys.argv[2:])}`\n\n" + before_after_table(res)
+            f"Options: `{ {k: v for k, v in vars(args).items() if k != 'func'} }`\n\n" + before_after_table(res)
             + "\n" + "\n".join(hist) + "\n")
     with atomic_path(table) as tmp:
         tmp.write_text(body)

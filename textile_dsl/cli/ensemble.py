@@ -112,8 +112,8 @@ def run(args) -> int:
                                spacing=gk.get("spacing"))
         finally:
             close()
-    meta = {"command": "textile-dsl ensemble " + " ".join(sys.argv[2:]) if len(sys.argv) > 2 else "",
-            "file": str(resolve_architecture(args.file)), "n": args.n, "seed": args.seed}
+    meta = {"file": str(resolve_architecture(args.file))}
+    meta.update({k: v for k, v in vars(args).items() if k not in ("func", "file", "command") and v is not None})
     write_report(out, arch, runs, study=study, meta=meta)
     for proc, run_ in runs.items():
         res = run_["result"]
