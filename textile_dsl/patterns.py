@@ -29,7 +29,7 @@ from math import gcd
 
 import numpy as np
 
-__all__ = ["PATTERN_NAMES", "pattern_table", "valid_satin_moves", "pattern_label"]
+__all__ = ["PATTERN_NAMES", "MAX_REPEAT", "pattern_table", "valid_satin_moves"]
 
 #: names accepted by :func:`pattern_table` (``matrix`` is handled by the parser)
 PATTERN_NAMES: tuple[str, ...] = ("plain", "twill", "satin", "basket")
@@ -182,15 +182,3 @@ def pattern_table(name: str, args: list[int], move: int | None = None,
     return builder([int(a) if isinstance(a, (int, np.integer)) and not isinstance(a, bool) else a
                     for a in (args or [])], move, direction)
 
-
-def pattern_label(name: str, args: list[int], move: int | None = None,
-                  direction: str | None = None) -> str:
-    """The canonical source text of a pattern (``"twill 2/2 right"``), for ``CrossingRule.pattern``."""
-    key = str(name).lower()
-    if key == "twill":
-        return f"twill {args[0]}/{args[1]} {direction or 'right'}"
-    if key == "satin":
-        return f"satin {args[0]}" + (f" move {move}" if move is not None else "")
-    if key == "basket":
-        return f"basket {args[0]}"
-    return key
