@@ -71,7 +71,7 @@ def register(subparsers) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--grid", metavar="NXxNY", default=None, help="grid points (default: 0.1 mm spacing)")
     g.add_argument("--spacing", metavar="MM", default=None, help="grid spacing in mm (default 0.1)")
-    p.add_argument("--seed", type=int, default=None, help="random seed (same seed, same specimen bytes)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (same seed, same specimen bytes; default: a fresh seed, printed)")
     p.add_argument("--procedure", choices=("markov", "smoothed", "cross-correlated"), default="markov",
                    help="how trial deviations are made (default markov)")
     p.add_argument("--keep-trial", action="store_true", help="also store the uncorrected trial tows (trial_*)")
@@ -106,6 +106,10 @@ def handler(args) -> int:
                               f"{', '.join(supported_suffixes())}")
     if args.seed is not None and args.seed < 0:
         raise OptionError(f"--seed must be a non-negative integer, not {args.seed}")
+    if args.seed is None:  # a fresh seed, printed and stored, so that the run can be repeated
+        import secrets
+
+        args.seed = secrets.randbelow(2 ** 63)
     kw = {}
     if args.grid:
         kw["grid"] = parse_pair(args.grid, "--grid", integer=True)
@@ -138,7 +142,7 @@ def handler(args) -> int:
         write_specimen(o, spec)
     st = spec.stats
     nx, ny = st["grid"]
-    print(f"{arch.name}: {st['tows']} tows, {st['occupied_points']} occupied points "
+    print(f"{arch.name} (seed {spec.seed}): {st['tows']} tows, {st['occupied_points']} occupied points "
           f"({st['records']} records) on {nx}x{ny}, corrections: {st['edge_retreat_rows']} edge-retreat rows, "
           f"{st['zorder_points']} z-ordering points, {st['smoothing_points_recorrected']} smoothing re-corrections; "
           f"{time.perf_counter() - t0:.2f} s -> {', '.join(outputs)}")
