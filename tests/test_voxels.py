@@ -121,3 +121,37 @@ def test_generated_plain_weave_voxels():
     assert full.labels.shape == (100, 100, 20)
     # the boundary strips outside the cell-centred grid are filled, not left as matrix
     assert np.count_nonzero(full.labels[0]) > 0 and np.count_nonzero(full.labels[:, -1]) > 0
+
+
+def test_hexahedron_wedge_conflicts_resolved_by_nearest_centre():
+    """In a cell where tow A is a hexahedron and tow B a wedge stacked on it, A's bilinear top rises
+    above B's planar bottom inside the triangle: those voxels are claimed twice, counted, and given to
+    the tow whose interval centre is nearer (checked against a brute-force evaluation)."""
+    from _export_synthetic import synthetic_topology
+
+    from textile_dsl.specimen import Occupancy, Specimen
+
+    topo = synthetic_topology()
+    # grid points (i, j) in order (0,0), (0,1), (1,0), (1,1); tow 0 = A (4 corners), tow 2 = B (3 corners)
+    tow = np.array([0, 0, 0, 0, 2, 2, 2], np.int32)
+    i = np.array([0, 0, 1, 1, 0, 0, 1], np.int32)
+    j = np.array([0, 1, 0, 1, 0, 1, 0], np.int32)
+    zlo = np.array([-1.0, -1.0, -1.0, -1.0, 0.0, 0.0, 0.0])
+    zhi = np.array([0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0])
+    spec = Specimen(topo, np.array([0.0, 1.0]), np.array([0.0, 1.0]), Occupancy(tow, i, j, zlo, zhi))
+    n, nz = 24, 48
+    img = voxelize(spec, nx=n, ny=n, nz=nz, zrange=(-1.0, 1.0), extent="mesh")
+    u = (np.arange(n) + 0.5) / n
+    U, V, Z = np.meshgrid(u, u, -1.0 + (np.arange(nz) + 0.5) * 2.0 / nz, indexing="ij")
+    a_lo, a_hi = -1.0, U * V
+    in_a = (Z >= a_lo) & (Z < a_hi)
+    in_tri = U + V <= 1.0
+    b_lo, b_hi = 0.0, 1.0
+    in_b = in_tri & (Z >= b_lo) & (Z < b_hi)
+    both = in_a & in_b
+    assert both.sum() > 0 and img.conflicts == both.sum()
+    d_a = np.abs(Z - 0.5 * (a_lo + a_hi))
+    d_b = np.abs(Z - 0.5 * (b_lo + b_hi))
+    expect = np.where(in_a & ~in_b, 1, 0) + np.where(in_b & ~in_a, 3, 0)
+    expect = np.where(both, np.where(d_a <= d_b, 1, 3), expect)
+    np.testing.assert_array_equal(img.labels, expect)

@@ -245,22 +245,33 @@ def voxelize(specimen, nx: int | None = None, ny: int | None = None, nz: int | N
         pc, pe, lo, hi, k0, cnt = pc[sel], pe[sel], lo[sel], hi[sel], k0[sel], cnt[sel]
         if len(pc) == 0:
             continue
-        vc = np.repeat(pc, cnt)
-        vk = np.repeat(k0, cnt) + (np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+        ntot = int(cnt.sum())
+        vk = np.repeat(k0 - (np.cumsum(cnt) - cnt), cnt) + np.arange(ntot)
+        flat = np.repeat(pc * nz, cnt) + vk
         ve = np.repeat(pe, cnt)
-        dist = np.abs(zc[vk] - np.repeat(0.5 * (lo + hi), cnt)).astype(np.float32)
-        flat = vc * nz + vk
-        # count claims; winner = smallest distance (ties -> lower element index, deterministic)
-        order = np.lexsort((ve, dist, flat))
-        flat_o = flat[order]
-        first = np.ones(len(flat_o), bool)
-        first[1:] = flat_o[1:] != flat_o[:-1]
-        conflicts += int(len(np.unique(flat_o[~first])))
-        win = order[first]
         lf = lab_flat.reshape(-1)
-        lf[flat[win]] = (mesh.elem_tow[ve[win]] + 1).astype(lf.dtype)
-        if fib is not None:
-            fib.reshape(-1, 3)[flat[win]] = mesh.elem_fibre[ve[win]].astype(np.float32)
+        ff = fib.reshape(-1, 3) if fib is not None else None
+        # most voxels are claimed once: write them directly, then resolve the (rare) multiple claims
+        base = int(cols[0]) * nz
+        claims = np.bincount(flat - base, minlength=len(cols) * nz)
+        multi = claims[flat - base] > 1
+        lf[flat] = (mesh.elem_tow[ve] + 1).astype(lf.dtype)
+        if ff is not None:
+            ff[flat] = mesh.elem_fibre[ve].astype(np.float32)
+        if multi.any():
+            # winner = nearest interval centre (ties -> lower element index, deterministic)
+            mc = np.repeat(0.5 * (lo + hi), cnt)[multi]
+            mflat, mve = flat[multi], ve[multi]
+            dist = np.abs(zc[vk[multi]] - mc)
+            order = np.lexsort((mve, dist, mflat))
+            fo = mflat[order]
+            first = np.ones(len(fo), bool)
+            first[1:] = fo[1:] != fo[:-1]
+            conflicts += int(first.sum())
+            win = order[first]
+            lf[mflat[win]] = (mesh.elem_tow[mve[win]] + 1).astype(lf.dtype)
+            if ff is not None:
+                ff[mflat[win]] = mesh.elem_fibre[mve[win]].astype(np.float32)
     label_genus = np.concatenate([[-1], mesh.tow_genus]).astype(np.int32)
     gen = (label_genus[labels] + 1).astype(_label_dtype(len(mesh.genus_names) + 1))
     return VoxelImage(labels=labels, genus=gen, origin=np.array([x0, y0, z0]), spacing=np.array([sx, sy, sz]),
