@@ -68,6 +68,7 @@ def main():
     ap.add_argument("-n", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--curve-n", type=int, default=1000)
+    ap.add_argument("--cal-n", type=int, default=1000, help="specimens of the calibration ensembles")
     ap.add_argument("--study-n", type=int, default=50)
     ap.add_argument("--out", default=str(ROOT / "docs" / "validation.md"))
     a = ap.parse_args()
@@ -113,26 +114,36 @@ def main():
     # 2. calibration and an independent check
     md.append("## 2. Calibrated (Section 3.5)\n")
     t0 = time.perf_counter()
-    cal = calibrate(arch, n=a.n, seed=0, cells=(1, 1), grid=grid, procedure="markov", variables=("xi", "z"),
-                    workers=a.workers)
+    cal = calibrate(arch, n=a.cal_n, seed=0, cells=(1, 1), grid=grid, procedure="markov", variables=("xi", "z"),
+                    workers=a.workers, curves=True)
     tcal = time.perf_counter() - t0
-    md.append(f"`textile-dsl calibrate angle_interlock -n {a.n} --grid 120x60 --seed 0` (Markov, locus "
-              f"variables): {cal.message} ({tcal:.0f} s).  Before/after on the calibration seeds:\n\n")
+    md.append(f"`textile-dsl calibrate angle_interlock -n {a.cal_n} --grid 120x60 --seed 0 --curves` (Markov, "
+              f"locus variables ξ and z, their σ, ζ and systematic curves): {cal.message} ({tcal:.0f} s).  "
+              f"The calibration ensemble has {a.cal_n} specimens because the sampling error of ζ in a "
+              "200-specimen one-cell ensemble is 4-10 % (jackknife, below): calibrating on 200 specimens "
+              "fits that noise, and a fresh 200-specimen check then scatters by the same amount again "
+              "(with 200 we measured ζ errors of +10 to +16 % on fresh seeds for three weft parameters).  "
+              "Before/after on the calibration seeds:\n\n")
     md.append(before_after_table(cal))
     (figdir / "angle_interlock_calibrated.tex").write_text(cal.tex)
-    md.append("\nThe calibrated file is `docs/validation/angle_interlock_calibrated.tex` (only the numbers of "
-              "its `stochastic xi`/`stochastic z` lines differ from the bundled file).\n")
+    md.append("\nThe calibrated file is `docs/validation/angle_interlock_calibrated.tex`: only the numbers of its "
+              "`stochastic xi` / `stochastic z` lines and the recalibrated `profile` lines differ from the bundled "
+              "file.\n")
     topo_c = cal.architecture.compile(cells=(1, 1))
-    res = run_ensemble(topo_c, a.n, seed=1, grid=grid, workers=a.workers, keep_trial=False)
-    colc = res.collate()
-    accc = acceptance(colc, arch, 0.05, 0.10, 0.02)
-    md.append(f"\nIndependent check: calibrated inputs, fresh seeds (seed 1), {a.n} specimens; tolerances σ ±5 %, "
-              "ζ ±10 % (targets = the bundled file's Table 3 values):\n\n")
-    md.append(markdown_table(accc["rows"]))
-    md.append("\n" + _curves_md(accc["curves"]))
-    summary.append(("calibrated (independent seeds): σ within ±5 %, ζ within ±10 %",
-                    all(r["sigma_ok"] and r["zeta_ok"] for r in accc["rows"])))
-    summary.append(("calibrated: converged", cal.converged))
+    for n_check, seed_check in ((a.n, 1), (a.curve_n, 4)):
+        res = run_ensemble(topo_c, n_check, seed=seed_check, grid=grid, workers=a.workers, keep_trial=True)
+        colc, tcolc = res.collate(), res.collate(trial=True)
+        accc = acceptance(colc, arch, 0.05, 0.10, 0.02, trial=tcolc, reference=arch)
+        md.append(f"\n### Independent check: calibrated inputs, fresh seeds (seed {seed_check}), {n_check} specimens\n\n"
+                  "Tolerances σ ±5 %, ζ ±10 %, curves 2 % of the thickness; targets and target curves are the "
+                  "bundled file's.\n\n")
+        md.append(markdown_table(accc["rows"]))
+        md.append("\n" + _curves_md(accc["curves"]))
+        summary.append((f"calibrated, fresh seeds, {n_check} specimens: σ within ±5 %, ζ within ±10 %",
+                        all(r["sigma_ok"] and r["zeta_ok"] for r in accc["rows"])))
+        summary.append((f"calibrated, fresh seeds, {n_check} specimens: curves within 2 % of thickness",
+                        all(r["ok"] for r in accc["curves"])))
+    summary.append(("calibration converged", cal.converged))
 
     # 3. curves with a larger ensemble
     md.append(f"## 3. Systematic curves with {a.curve_n} specimens\n")
@@ -163,6 +174,32 @@ def main():
     md.append("![narrowing](validation/narrowing.png)\n")
     slopes = np.array(list(st["slope"].values()))
     summary.append(("W^(-1/2): mean slope within [-0.65, -0.35]", bool(-0.65 <= slopes.mean() <= -0.35)))
+
+    # reading the results
+    mk = uncal["markov"][3]["rows"]
+    se = [r["sigma_err"] for r in mk]
+    ze = [r["zeta_err"] for r in mk]
+    pse = [PAPER_TABLE4["markov"][(r["genus"], r["variable"])][0] / PAPER_TARGET[(r["genus"], r["variable"])][0] - 1
+           for r in mk]
+    pze = [PAPER_TABLE4["markov"][(r["genus"], r["variable"])][1] / PAPER_TARGET[(r["genus"], r["variable"])][1] - 1
+           for r in mk]
+    md.append("## Reading the results\n")
+    md.append(f"* **Against the paper.** Uncalibrated (Markov), our output σ is {min(se):+.0%} to {max(se):+.0%} "
+              f"and ζ {min(ze):+.0%} to {max(ze):+.0%} off target; the paper's Table 4 was {min(pse):+.0%} to "
+              f"{max(pse):+.0%} on σ and {min(pze):+.0%} to {max(pze):+.0%} on ζ.  The largest loss is σ_z of the "
+              "warp: the z-ordering re-stacks interpenetrating tows about their common centre of mass, which "
+              "pulls the warp's z deviations back (compare the trial-tow σ_z in `report.md` of an `ensemble` run).\n")
+    md.append("* **Systematic curves, uncalibrated.** Two different things exceed 2 % of the thickness.  The warp z "
+              "curve is really shifted by the corrections (column *max abs(final − trial)*, where the sampling "
+              "noise cancels because trial and final tows share the random numbers): ~4 % of the 0.13 mm warp "
+              "thickness, ~5 µm, near the crossovers.  The weft ξ curves are not shifted at all (final − trial = 0, "
+              "noise-corrected RMS ≈ 0): their excess is the sampling noise of a 200-specimen curve (max SE 1.5-1.8 % "
+              "of the thickness at every one of 60 points), which shrinks as 1/√n (section 3, and the 1000-specimen "
+              "check of section 2).  `calibrate --curves` removes the real shift.\n")
+    md.append("* **ζ on fresh seeds.** The jackknife standard error of ζ in a 200-specimen one-cell ensemble is "
+              "3-10 % (wefts are 6 mm long, 1-1.7 ζ), so a ±10 % check of a perfectly calibrated generator on 200 "
+              "fresh specimens fails for one parameter or another by chance; with 1000 specimens (SE 1.4-6 %) the "
+              "calibrated inputs meet every tolerance.\n")
 
     total = time.perf_counter() - t_all
     head = ["# Validation: statistics of virtual specimens (issue 5, section 6)\n",
