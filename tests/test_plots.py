@@ -63,13 +63,14 @@ def test_figures_render_with_genus_colours(tmp_path):
     assert _has_colour(img, "#FF0000", tol=0.2, min_frac=1e-5)  # interpenetration bars in the trial
     p = save_figure(specimen_figure(spec), tmp_path / "t.png")
     img = _png(p)
-    # shading changes brightness; hue of both genera must be present: compare normalised colour
-    norm = img / np.maximum(img.max(axis=-1, keepdims=True), 1e-6)
-    for c in cols:
-        from matplotlib.colors import to_rgb
+    # hill shading changes brightness and saturation, not hue: both genera's hues must cover the picture
+    from matplotlib.colors import rgb_to_hsv, to_rgb
 
-        ref = np.array(to_rgb(c)) / max(to_rgb(c))
-        assert np.mean(np.abs(norm - ref).max(axis=-1) < 0.12) > 0.01
+    hsv = rgb_to_hsv(np.clip(img, 0, 1))
+    vivid = hsv[..., 1] > 0.3
+    for c in cols:
+        h = rgb_to_hsv(np.array(to_rgb(c)))[0]
+        assert np.mean(vivid & (np.abs(hsv[..., 0] - h) < 0.04)) > 0.01
     p = save_figure(topology_figure(spec.topology), tmp_path / "o.png")
     img = _png(p)
     assert _has_colour(img, "#B2182B") and _has_colour(img, "#2166AC")
