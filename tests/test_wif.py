@@ -169,6 +169,7 @@ def test_real_quirks_garbage_duplicate_and_missing_equals():
     ("0-based sections", lambda t: t.replace("[THREADING]\n1=1\n2=2\n3=3\n4=4\n5=1\n6=2\n7=3\n8=4",
                                              "[THREADING]\n0=1\n1=2\n2=3\n3=4\n4=1\n5=2\n6=3\n7=4")),
     ("contents yes/no", lambda t: t.replace("=true", "=yes")),
+    ("DOS end-of-file mark", lambda t: t.replace("\n", "\r\n") + "\x1a"),
 ])
 def test_quirky_variants_give_the_same_drawdown(name, transform):
     text = transform(TWILL)

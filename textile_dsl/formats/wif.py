@@ -21,7 +21,8 @@ quirks of real files and reports everything else as a
 * indices are 1-based; a section that uses index 0 is taken as 0-based and shifted;
 * a ``Threads=`` count larger than the threading/treadling is noted and the
   unthreaded/unwoven surplus dropped; a smaller one is extended;
-* shaft/treadle ``0`` means "none"; values may be separated by commas or spaces.
+* shaft/treadle ``0`` means "none"; values may be separated by commas or spaces;
+* a DOS end-of-file mark (Ctrl-Z) at the end is ignored.
 
 Errors (never a traceback): no ``[WIF]`` line, binary data, no threading, a
 treadling without a tie-up, neither treadling nor liftplan, a shaft above the
@@ -204,6 +205,9 @@ def _norm(name: str) -> str:
 def _decode(data: bytes, source: str) -> str:
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
+    eof = data.find(b"\x1a")  # DOS end-of-file mark (Ctrl-Z) ends old files
+    if eof >= 0 and not data[eof:].strip(b"\x1a\r\n \t"):
+        data = data[:eof]
     nul = data.find(b"\x00")
     if nul >= 0:
         line = data.count(b"\n", 0, nul) + 1
