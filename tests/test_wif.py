@@ -480,3 +480,15 @@ def test_oversized_draft_is_refused_before_the_drawdown_is_built():
             + "[LIFTPLAN]\n" + "".join(f"{p}={p % 2 + 1}\n" for p in range(1, n + 1)))
     with pytest.raises(FormatError, match="5000 ends x 5000 picks"):
         parse_wif(text, "big.wif")
+
+
+def test_cli_plot_drawdown_of_wif_and_tex(tmp_path):
+    from textile_dsl.cli import main
+
+    tex = tmp_path / "s.tex"
+    tex.write_text(drawdown_to_tex(pattern_table("satin", [5], 2), name="s5"))
+    for src in (DATA / "tempoweave_two_color_multiple_treadles.wif", tex):
+        out = tmp_path / (src.stem + ".png")
+        assert main(["plot", "drawdown", str(src), "-o", str(out), "--repeats", "2x2"]) == 0
+        assert out.read_bytes()[:4] == b"\x89PNG"
+    assert main(["plot", "drawdown", str(tex), "-o", str(tmp_path / "x.jpg")]) == 2
