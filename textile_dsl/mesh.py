@@ -776,7 +776,6 @@ def smooth_lateral_edges(mesh: TowMesh, passes: int = 2, relax: float = 0.5) -> 
     occ, cr = mesh._occ, mesh._corner_rows
     x, y = mesh.grid_x, mesh.grid_y
     E = mesh.n_elements
-    conn_b = [mesh.hexahedra[:, :4], mesh.wedges[:, :3]]
     # boundary footprint edges as bottom-node pairs
     bnd = _boundary_edges(mesh)
     pa, pb = [], []
@@ -843,7 +842,6 @@ def smooth_lateral_edges(mesh: TowMesh, passes: int = 2, relax: float = 0.5) -> 
         pts[nodes] = old[nodes]
         mesh.points = pts
     mesh.smoothed = True
-    del conn_b
     return mesh
 
 

@@ -47,7 +47,7 @@ import numpy as np
 
 from .._util import atomic_path
 from ..errors import FormatError, LimitError, OptionError
-from ..mesh import TowMesh, _interp_element, _lookup
+from ..mesh import _interp_element
 from .meshio_io import _check_left, mesh_of
 
 __all__ = ["VoxelImage", "voxelize", "write_npy", "write_vti", "read_vti", "MAX_VOXELS"]

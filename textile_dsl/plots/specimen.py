@@ -85,7 +85,7 @@ def _draw_top(ax, spec, occ, colors):
 
 
 def _draw_3d(fig, spec, occ, colors, zscale: float | None):
-    from matplotlib.colors import LightSource, to_rgb
+    from matplotlib.colors import to_rgb
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     from ..mesh import build_mesh
@@ -130,7 +130,6 @@ def _draw_3d(fig, spec, occ, colors, zscale: float | None):
     ax.set_ylabel("y (mm)")
     ax.set_zticks([])
     ax.set_zlabel(f"z (exaggerated x{zs:.2g})")
-    del LightSource
     return ax
 
 
