@@ -71,7 +71,8 @@ def register(subparsers) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--grid", metavar="NXxNY", default=None, help="grid points (default: 0.1 mm spacing)")
     g.add_argument("--spacing", metavar="MM", default=None, help="grid spacing in mm (default 0.1)")
-    p.add_argument("--seed", type=int, default=None, help="random seed (same seed, same specimen bytes; default: a fresh seed, printed)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="random seed (same seed, same specimen bytes; default: a fresh seed, printed)")
     p.add_argument("--procedure", choices=("markov", "smoothed", "cross-correlated"), default="markov",
                    help="how trial deviations are made (default markov)")
     p.add_argument("--keep-trial", action="store_true", help="also store the uncorrected trial tows (trial_*)")

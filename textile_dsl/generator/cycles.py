@@ -91,7 +91,6 @@ def break_cycles(rec: Records, Oz, ny: int):
         lost_all = (kept == 0) & (rec.sec_count > 0)
         if lost_all.any():
             keep[drop[lost_all[rs[drop]]]] = True  # restore: never empty a section here
-        col = rec.col(rs)
         dropped_first = np.zeros(S, bool)
         dropped_first[rs[~keep & (pos == 0)]] = True
         new_count = np.bincount(rs, weights=keep, minlength=S).astype(np.int64)
@@ -110,5 +109,4 @@ def break_cycles(rec: Records, Oz, ny: int):
         mid = 0.5 * (rec.zlo + rec.zhi)
         half = 0.5 * (rec.zhi - rec.zlo) * f
         rec.zlo, rec.zhi = mid - half, mid + half
-        del col
     return rec, info

@@ -183,7 +183,6 @@ def cross_correlate(topology, grid: Grid, sec: Sections, seed_seq: np.random.See
     # dependency order of follower genera
     order: list = []
     pending = list(rules)
-    done_followers: set = set()
     while pending:
         ready = [r for r in pending if not any(q.b == r.a for q in pending)]
         if not ready:
@@ -191,7 +190,6 @@ def cross_correlate(topology, grid: Grid, sec: Sections, seed_seq: np.random.See
                                  + ", ".join(f"{r.a}/{r.b}" for r in pending) + ")")
         order.extend(ready)
         pending = [r for r in pending if r not in ready]
-        done_followers.update(r.b for r in ready)
     vidx = {v: k for k, v in enumerate(VARIABLES)}
     # section offset of each tow (sections are sorted by (tow, row), rows start at 0)
     starts = np.searchsorted(sec.tow, np.arange(topology.n_tows))
