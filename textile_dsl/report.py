@@ -266,7 +266,7 @@ def figure_histograms(path, collation, arch, variables=("xi", "z", "area"), titl
 def figure_narrowing(path, study: dict):
     """Relative spread of the per-specimen RMSD against specimen area W (log-log), with W^(-1/2)."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(5.2, 3.8))
+    fig, ax = plt.subplots(figsize=(6.8, 3.8))
     W = np.asarray(study["W"], float)
     for key, vals in study["spread"].items():
         vals = np.asarray(vals, float)
@@ -275,7 +275,18 @@ def figure_narrowing(path, study: dict):
     ax.loglog(W, ref[0] * (W / W[0]) ** -0.5, "k--", lw=2, label="W^-1/2")
     ax.set_xlabel("specimen area W (unit cells)")
     ax.set_ylabel("std / mean of per-specimen RMSD")
-    ax.legend(fontsize=6, ncol=2)
+    ax.set_xticks(W)
+    ax.set_xticklabels([f"{w:g}" for w in W])
+    ax.minorticks_off()
+    allv = np.concatenate([np.asarray(v, float) for v in study["spread"].values()])
+    allv = allv[np.isfinite(allv) & (allv > 0)]
+    if allv.size:
+        cand = np.array([0.01, 0.02, 0.03, 0.05, 0.07, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.0])
+        ticks = cand[(cand >= allv.min() / 1.1) & (cand <= allv.max() * 1.1)]
+        if ticks.size >= 2:
+            ax.set_yticks(ticks)
+            ax.set_yticklabels([f"{t:g}" for t in ticks])
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     with atomic_path(path) as tmp:
