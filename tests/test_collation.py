@@ -176,3 +176,19 @@ def test_clipped_sections_excluded_and_bad_variable():
     from textile_dsl.errors import OptionError
     with pytest.raises(OptionError):
         collate(st, topo, variables=("width",))
+
+
+def test_generator_markov_chains_recovered():
+    """The generator's own discrete-state (Rouwenhorst) chains, through the same estimator."""
+    markov = pytest.importorskip("textile_dsl.markov")
+    ds, sigma, zeta, L = 0.1, 0.034, 3.65, 120
+    rng = np.random.default_rng(5)
+    topo = topology(4, phases=[0.0, 1.5, 3.0, 4.5])
+    st = synthetic_stats(topo, 150, L, ds, 0.0, 1.0, rng)
+    n_states = markov.DEFAULT_STATES
+    u = rng.random((len(st) // L, n_states - 1, L))
+    dev = markov.sample_rouwenhorst(u, np.exp(-ds / zeta), sigma)
+    st.z = st.z + dev.reshape(-1)
+    g = collate(st, topo, variables=("z",))["g"]
+    assert g.sigma["z"] == pytest.approx(sigma, rel=0.04)
+    assert abs(g.zeta["z"] - zeta) < 3.5 * g.zeta_se["z"] + 0.01 * zeta

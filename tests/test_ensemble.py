@@ -102,3 +102,19 @@ def test_cli_ensemble_writes_report(tmp_path, capsys):
     assert len(list(tmp_path.glob("specimen_*.npz"))) == 4
     assert "warp" in capsys.readouterr().out
     assert main(["ensemble", "plain_weave", "-n", "0", "-o", str(tmp_path), "--quiet"]) == 2
+
+
+def test_acceptance_and_size_study(serial, tmp_path):
+    from textile_dsl.report import acceptance, figure_narrowing, size_study
+
+    arch = serial.topology.architecture
+    col = serial.collate()
+    loose = acceptance(col, arch, sigma_tol=10.0, zeta_tol=10.0, curve_tol=10.0)
+    assert loose["passed"] and len(loose["rows"]) == 4 and len(loose["curves"]) == 4
+    strict = acceptance(col, arch, sigma_tol=1e-6, zeta_tol=1e-6, curve_tol=1e-9)
+    assert not strict["passed"] and not any(r["sigma_ok"] for r in strict["rows"])
+    st = size_study(arch, [(1, 1), (2, 2)], n=4, seed=0, workers=1)
+    assert st["W"] == [1.0, 4.0] and set(st["spread"]) == {"warp.xi", "warp.z", "weft.xi", "weft.z"}
+    assert all(np.isfinite(s) for s in st["slope"].values())
+    figure_narrowing(tmp_path / "n.png", st)
+    assert (tmp_path / "n.png").stat().st_size > 5_000
