@@ -142,3 +142,25 @@ def test_cli_generate_writes_every_export_format(tmp_path):
         assert o.stat().st_size > 0
     assert len(meshio.read(tmp_path / "s.vtu").points) > 0
     assert (tmp_path / "s_genus.npy").exists() and (tmp_path / "s.json").exists()
+
+
+def test_same_genus_overlaps_are_marked_apart_from_z_errors(tmp_path):
+    """Trial overlaps between tows of one genus (rho-ordering) are drawn dashed magenta, z errors red."""
+    from textile_dsl.plots import save_figure
+    from textile_dsl.specimen import Occupancy, Specimen
+
+    spec = synthetic_specimen()
+    tr = spec.trial
+    # drop warp2 onto warp1's level where they share grid points (y = 2.6): a same-genus overlap
+    shared = (tr.tow == 1) & np.isclose(spec.y[tr.j], 2.6)
+    lo = np.where(shared, tr.zlo - 0.2, tr.zlo)
+    hi = np.where(shared, tr.zhi - 0.2, tr.zhi)
+    trial = Occupancy(tr.tow, tr.i, tr.j, lo, hi)
+    s2 = Specimen(spec.topology, spec.x, spec.y, spec.occ, trial=trial, contacts=spec.contacts)
+    oi, oj, olo, ohi, ta, tb = overlaps(trial, with_tows=True)
+    g = np.asarray(spec.topology.genus)
+    same = g[ta] == g[tb]
+    assert same.any() and (~same).any()
+    assert set(np.unique(np.round(spec.y[oj[same]], 6))) == {2.6}
+    img = _png(save_figure(sections_figure(s2, x=[1.0]), tmp_path / "m.png"))
+    assert _has_colour(img, "#FF00FF", tol=0.2, min_frac=1e-5)

@@ -4,9 +4,11 @@ A section at constant x (``--x``) is perpendicular to the tows marched along
 x (``tow_axis`` 0: warps); one at constant y (``--y``) is perpendicular to the
 tows along y (wefts).  Each tow's discretised section is drawn as the
 concatenation of trapezoids between its grid points (Fig. 5), coloured by
-genus.  Left: the trial tows (red bars: interpenetrations, i.e. grid points
-where two tows' intervals overlap); right: the corrected tows (black
-triangles: abutments, black ticks: z-contacts).  By default the sections go
+genus.  Left: the trial tows, with bars where two tows' intervals overlap at a
+grid point: solid red between different genera (a z-ordering error), dashed
+magenta between tows of one genus (a rho-ordering error, removed by edge
+retreat).  Right: the corrected tows (black triangles: abutments, black ticks:
+z-contacts).  By default the sections go
 through the grid line with the most trial interpenetrations.
 
 Notes
@@ -25,15 +27,21 @@ from . import add_input_args, genus_colors, genus_legend, nearest_index, output_
 __all__ = ["register", "sections_figure", "overlaps", "busiest_line"]
 
 
-def overlaps(occ: Occupancy) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Interpenetrations: (i, j, zlo, zhi) of every overlap of two tows' intervals at a grid point."""
+def overlaps(occ: Occupancy, with_tows: bool = False):
+    """Interpenetrations: (i, j, zlo, zhi) of every overlap of two tows' intervals at a grid point.
+
+    Intervals at a grid point are compared with the next one up (sorted by z<), which finds every
+    point with an overlap.  With ``with_tows`` the two tows (lower z< first) are returned as well.
+    """
     order = np.lexsort((occ.zlo, occ.j, occ.i))
-    i, j, lo, hi = occ.i[order], occ.j[order], occ.zlo[order], occ.zhi[order]
+    i, j, lo, hi, t = occ.i[order], occ.j[order], occ.zlo[order], occ.zhi[order], occ.tow[order]
     same = (i[1:] == i[:-1]) & (j[1:] == j[:-1])
-    # running max of zhi within a grid point would catch 3-deep stacks; neighbours suffice for a picture
     ov = same & (lo[1:] < hi[:-1] - 1e-9)
     top = np.minimum(hi[:-1], hi[1:])
-    return i[1:][ov], j[1:][ov], lo[1:][ov], top[ov]
+    out = (i[1:][ov], j[1:][ov], lo[1:][ov], top[ov])
+    if with_tows:
+        out = out + (t[:-1][ov], t[1:][ov])
+    return out
 
 
 def busiest_line(occ: Occupancy | None, n: int, axis: int) -> int:
@@ -71,11 +79,18 @@ def _draw_section(ax, spec, occ: Occupancy, axis: int, index: int, colors, mark_
         ax.add_patch(Polygon(poly, closed=True, facecolor=colors[genus[tow[s]]], edgecolor="k", lw=0.4,
                              alpha=0.85))
     if mark_overlaps:
-        oi, oj, olo, ohi = overlaps(Occupancy(occ.tow[sel], occ.i[sel], occ.j[sel], occ.zlo[sel],
-                                              occ.zhi[sel]))
+        oi, oj, olo, ohi, ta, tb = overlaps(Occupancy(occ.tow[sel], occ.i[sel], occ.j[sel], occ.zlo[sel],
+                                                      occ.zhi[sel]), with_tows=True)
         oc = coord[oj if axis == 0 else oi]
         if len(oc):
-            ax.vlines(oc, olo, ohi, colors="red", lw=2.2, zorder=5)
+            # different genera: a z-ordering error (solid red); same genus: a rho-ordering error
+            # (interpenetration of neighbours, removed by edge retreat; dashed magenta)
+            same_genus = genus[ta] == genus[tb]
+            if (~same_genus).any():
+                ax.vlines(oc[~same_genus], olo[~same_genus], ohi[~same_genus], colors="red", lw=2.2, zorder=5)
+            if same_genus.any():
+                ax.vlines(oc[same_genus], olo[same_genus], ohi[same_genus], colors="magenta", lw=2.2,
+                          linestyles=(0, (1.5, 1)), zorder=5)
     if mark_contacts and len(spec.contacts):
         c = np.asarray(spec.contacts)
         on = c[:, 2] == index if axis == 0 else c[:, 3] == index
@@ -152,12 +167,14 @@ def sections_figure(spec, x: list[float] | None = None, y: list[float] | None = 
             ax.set_ylabel("z (mm)")
             ax.set_title(f"{label}: section {where} ({across})", fontsize=9)
             ax.grid(alpha=0.25, lw=0.5)
-    extra = [Line2D([], [], color="red", lw=2.2, label="interpenetration (trial)"),
+    extra = [Line2D([], [], color="red", lw=2.2, label="z-ordering error (trial)"),
+             Line2D([], [], color="magenta", lw=2.2, ls=(0, (1.5, 1)), label="same-genus overlap (trial)"),
              Line2D([], [], color="k", marker="v", ls="", label="abutment"),
              Line2D([], [], color="k", marker="|", ls="", mew=1.2, label="z-contact")]
     genus_legend(axes[0, -1], topo.genus_names, colors, extra=extra, loc="upper left",
                  bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
-    fig.suptitle(f"{topo.architecture.name}: cross-sections (z exaggerated), seed {spec.seed}", fontsize=10)
+    fig.suptitle(f"{topo.architecture.name}: cross-sections (z exaggerated)"
+                 + ("" if spec.seed is None else f", seed {spec.seed}"), fontsize=10)
     return fig
 
 

@@ -157,7 +157,7 @@ def specimen_figure(spec, view: str = "top", genera: list[str] | None = None, zs
     what = "top view (topmost tow, shaded by height)" if view == "top" else "3D view of the tow upper surfaces"
     sel = "" if not genera else f", genera {', '.join(genera)}"
     fig.suptitle(f"{topo.architecture.name}: {what}{sel}; {Lx + spec.spacing[0]:.3g} x "
-                 f"{Ly + spec.spacing[1]:.3g} mm, seed {spec.seed}", fontsize=10)
+                 f"{Ly + spec.spacing[1]:.3g} mm" + ("" if spec.seed is None else f", seed {spec.seed}"), fontsize=10)
     return fig
 
 
