@@ -775,7 +775,6 @@ def smooth_lateral_edges(mesh: TowMesh, passes: int = 2, relax: float = 0.5) -> 
         return mesh
     occ, cr = mesh._occ, mesh._corner_rows
     x, y = mesh.grid_x, mesh.grid_y
-    E = mesh.n_elements
     # boundary footprint edges as bottom-node pairs
     bnd = _boundary_edges(mesh)
     pa, pb = [], []
@@ -790,8 +789,7 @@ def smooth_lateral_edges(mesh: TowMesh, passes: int = 2, relax: float = 0.5) -> 
     on_b = deg == 2  # simple boundary vertices only (corners of several boundary loops stay)
     if not np.any(on_b):
         return mesh
-    xy0 = np.stack([x[occ.i], y[occ.j]], 1)
-    xy = xy0.copy()
+    xy = np.stack([x[occ.i], y[occ.j]], 1)
     # old element data for containment / surface evaluation
     zlo, zhi = occ.zlo, occ.zhi
     point_node = np.full((P, 2), -1, np.int64)
@@ -841,6 +839,10 @@ def smooth_lateral_edges(mesh: TowMesh, passes: int = 2, relax: float = 0.5) -> 
                                           mesh.wedges[bad[mesh.n_hex:]].ravel()]))
         pts[nodes] = old[nodes]
         mesh.points = pts
+    else:
+        if np.any(mesh.min_jacobian() <= 0):  # pragma: no cover - give up rather than emit bad elements
+            mesh.points = old
+            return mesh
     mesh.smoothed = True
     return mesh
 
