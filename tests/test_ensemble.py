@@ -118,3 +118,15 @@ def test_acceptance_and_size_study(serial, tmp_path):
     assert all(np.isfinite(s) for s in st["slope"].values())
     figure_narrowing(tmp_path / "n.png", st)
     assert (tmp_path / "n.png").stat().st_size > 5_000
+
+
+def test_generator_failure_names_the_specimen(topo, monkeypatch):
+    import textile_dsl.generator as gen
+    from textile_dsl.errors import GeneratorError
+
+    def boom(*a, **k):
+        raise GeneratorError("no room for the tows")
+
+    monkeypatch.setattr(gen, "generate", boom)
+    with pytest.raises(GeneratorError, match="specimen 0: no room"):
+        run_ensemble(topo, 3, workers=1)

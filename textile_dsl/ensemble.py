@@ -211,6 +211,7 @@ def run_ensemble(topology, n: int, seed: int = 0, grid=None, spacing=None, proce
     ex, client, kind, nw = _executor(workers, scheduler, connect_timeout)
     results = [None] * n
     done = 0
+    ok = False
     try:
         if ex is None:
             for it in items:
@@ -229,8 +230,12 @@ def run_ensemble(topology, n: int, seed: int = 0, grid=None, spacing=None, proce
                     done += 1
                 if callback:
                     callback(done, n)
+        ok = True
     finally:
         if ex is not None:
+            if not ok:  # an error or ^C: do not wait for the queued specimens
+                for f in locals().get("futs", []):
+                    f.cancel()
             ex.shutdown(wait=True)
         if client is not None:
             client.close()
