@@ -286,6 +286,10 @@ def test_generated_specimens_mesh_cleanly(name, cells, grid):
     cosang = np.abs(np.einsum("ij,ij->i", m.elem_fibre[:, :2], d))
     np.testing.assert_allclose(np.linalg.norm(m.elem_fibre, axis=1), 1.0, atol=1e-12)
     assert np.median(cosang) > 0.98
+    # step 7 on a real specimen: valid elements, volume only slightly reduced
+    ms = build_mesh(spec, smooth_edges=True)
+    assert ms.smoothed and np.all(ms.min_jacobian() > 0)
+    assert 0.9 * vm.sum() < ms.tow_volumes().sum() <= vm.sum() + 1e-12
     # contacts tagged by the generator become sets; z-contact facets coincide pairwise
     if len(spec.contacts):
         assert m.contact_pairs and m.node_sets
