@@ -6,8 +6,9 @@ Steps (angle_interlock.tex, Table 3 inputs, 1x1 unit cell, grid 120x60, 200 spec
 
 1. uncalibrated ensembles for the three procedures: output sigma/zeta vs target (+-10 % / +-25 %),
    systematic curves vs input (2 % of the tow thickness), and the paper's Table 4 alongside;
-2. calibration (Sec. 3.5) of the locus variables with ``calibrate`` (seed 0), then an independent
-   check of the calibrated inputs on fresh seeds (seed 1): +-5 % / +-10 %;
+2. calibration (Sec. 3.5) of the locus variables: (a) the issue's command, 200 specimens, sigma and zeta,
+   judged on its ensemble and on fresh seeds; (b) 1000 specimens with the systematic curves
+   (``--curves``), checked on fresh seeds with 200 and 1000 specimens: +-5 % / +-10 %;
 3. the systematic curves again with 1000 specimens (the curve criterion is limited by sampling noise);
 4. the W^(-1/2) narrowing of the per-specimen RMSD with specimen size (50 specimens per size).
 """
@@ -113,6 +114,25 @@ def main():
 
     # 2. calibration and an independent check
     md.append("## 2. Calibrated (Section 3.5)\n")
+    # 2a: exactly the issue's command: 200 specimens, sigma and zeta only
+    t0 = time.perf_counter()
+    cal200 = calibrate(arch, n=a.n, seed=0, cells=(1, 1), grid=grid, procedure="markov", variables=("xi", "z"),
+                       workers=a.workers)
+    md.append(f"### 2a. `textile-dsl calibrate angle_interlock -n {a.n} --grid 120x60 --seed 0`\n\n"
+              f"σ and ζ of ξ and z, Markov: {cal200.message} ({time.perf_counter() - t0:.0f} s).  Output of the "
+              f"calibrated inputs on the calibration ensemble ({a.n} specimens, seed 0):\n\n")
+    md.append(before_after_table(cal200))
+    ok200 = all(abs(cal200.outputs[k][0] / t[0] - 1) <= 0.05 and abs(cal200.outputs[k][1] / t[1] - 1) <= 0.10
+                for k, t in cal200.targets.items())
+    summary.append((f"calibrated ({a.n}-specimen calibration ensemble): σ within ±5 %, ζ within ±10 %", ok200))
+    res = run_ensemble(cal200.architecture.compile(cells=(1, 1)), a.n, seed=1, grid=grid, workers=a.workers,
+                       keep_trial=False)
+    acc200 = acceptance(res.collate(), arch, 0.05, 0.10, 0.02)
+    md.append(f"\nThe same calibrated inputs on fresh seeds (seed 1, {a.n} specimens):\n\n")
+    md.append(markdown_table(acc200["rows"]))
+    summary.append((f"  same inputs, fresh seeds, {a.n} specimens: σ within ±5 %, ζ within ±10 %",
+                    all(r["sigma_ok"] and r["zeta_ok"] for r in acc200["rows"])))
+    md.append("\n### 2b. Calibration on 1000 specimens, with the systematic curves\n\n")
     t0 = time.perf_counter()
     cal = calibrate(arch, n=a.cal_n, seed=0, cells=(1, 1), grid=grid, procedure="markov", variables=("xi", "z"),
                     workers=a.workers, curves=True)
@@ -122,7 +142,7 @@ def main():
               f"The calibration ensemble has {a.cal_n} specimens because the sampling error of ζ in a "
               "200-specimen one-cell ensemble is 4-10 % (jackknife, below): calibrating on 200 specimens "
               "fits that noise, and a fresh 200-specimen check then scatters by the same amount again "
-              "(with 200 we measured ζ errors of +10 to +16 % on fresh seeds for three weft parameters).  "
+              "(section 2a).  "
               "Before/after on the calibration seeds:\n\n")
     md.append(before_after_table(cal))
     (figdir / "angle_interlock_calibrated.tex").write_text(cal.tex)
@@ -134,16 +154,16 @@ def main():
         res = run_ensemble(topo_c, n_check, seed=seed_check, grid=grid, workers=a.workers, keep_trial=True)
         colc, tcolc = res.collate(), res.collate(trial=True)
         accc = acceptance(colc, arch, 0.05, 0.10, 0.02, trial=tcolc, reference=arch)
-        md.append(f"\n### Independent check: calibrated inputs, fresh seeds (seed {seed_check}), {n_check} specimens\n\n"
+        md.append(f"\n#### Independent check: calibrated inputs, fresh seeds (seed {seed_check}), {n_check} specimens\n\n"
                   "Tolerances σ ±5 %, ζ ±10 %, curves 2 % of the thickness; targets and target curves are the "
                   "bundled file's.\n\n")
         md.append(markdown_table(accc["rows"]))
         md.append("\n" + _curves_md(accc["curves"]))
-        summary.append((f"calibrated, fresh seeds, {n_check} specimens: σ within ±5 %, ζ within ±10 %",
+        summary.append((f"calibrated on {a.cal_n} with curves, fresh seeds, {n_check} specimens: σ within ±5 %, ζ within ±10 %",
                         all(r["sigma_ok"] and r["zeta_ok"] for r in accc["rows"])))
-        summary.append((f"calibrated, fresh seeds, {n_check} specimens: curves within 2 % of thickness",
+        summary.append((f"calibrated on {a.cal_n} with curves, fresh seeds, {n_check} specimens: curves within 2 % of thickness",
                         all(r["ok"] for r in accc["curves"])))
-    summary.append(("calibration converged", cal.converged))
+    summary.append(("both calibrations converged", cal.converged and cal200.converged))
 
     # 3. curves with a larger ensemble
     md.append(f"## 3. Systematic curves with {a.curve_n} specimens\n")
