@@ -209,6 +209,19 @@ def main():
               f"{max(pse):+.0%} on σ and {min(pze):+.0%} to {max(pze):+.0%} on ζ.  The largest loss is σ_z of the "
               "warp: the z-ordering re-stacks interpenetrating tows about their common centre of mass, which "
               "pulls the warp's z deviations back (compare the trial-tow σ_z in `report.md` of an `ensemble` run).\n")
+    colm = uncal["markov"][1]
+    ratios = []
+    for r in mk:
+        pz = colm.genera[r["genus"]].specimen_zeta[r["variable"]]
+        pz = pz[np.isfinite(pz)]
+        ratios.append((np.mean(pz) / r["target_zeta"] - 1, np.median(pz) / r["target_zeta"] - 1))
+    md.append(f"* **Why the paper's ζ may have come out long.** If ζ is fitted per specimen and the fits are "
+              f"averaged, the mean over our {a.n} one-cell specimens is {min(x[0] for x in ratios):+.0%} to "
+              f"{max(x[0] for x in ratios):+.0%} off target (median {min(x[1] for x in ratios):+.0%} to "
+              f"{max(x[1] for x in ratios):+.0%}): a single-cell ζ estimate is skewed with a long upper tail "
+              "(Fig. 13 panels [4], [5] and our `hist_markov.png`), so its mean is long by about the paper's "
+              "Table 4 excess.  We pool the lag sums of all specimens before fitting, which removes that bias "
+              "(docs/method.md).  This is our reading, not a statement of the paper.\n")
     md.append("* **Systematic curves, uncalibrated.** Two different things exceed 2 % of the thickness.  The warp z "
               "curve is really shifted by the corrections (column *max abs(final − trial)*, where the sampling "
               "noise cancels because trial and final tows share the random numbers): ~4 % of the 0.13 mm warp "
