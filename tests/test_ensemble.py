@@ -92,7 +92,10 @@ def test_cli_ensemble_writes_report(tmp_path, capsys):
     rc = main(["ensemble", "plain_weave", "-n", "4", "--seed", "1", "-o", str(tmp_path), "--workers", "1",
                "--quiet", "--save-specimens"])
     assert rc == 0
-    doc = json.loads((tmp_path / "report.json").read_text())
+    def strict(token):
+        raise AssertionError(f"non-standard JSON constant {token}")
+
+    doc = json.loads((tmp_path / "report.json").read_text(), parse_constant=strict)
     rows = doc["procedures"]["markov"]["table"]
     assert {(r["genus"], r["variable"]) for r in rows} == {(g, v) for g in ("warp", "weft")
                                                            for v in ("xi", "z", "area")}

@@ -408,7 +408,7 @@ def write_report(out_dir, arch, runs: dict, study: dict | None = None, meta: dic
                   + ", ".join(f"{k} {s:+.2f}" for k, s in study["slope"].items()) + "\n")
         md.append(f"![narrowing]({fn.name})\n")
     with atomic_path(out / "report.json") as tmp:
-        tmp.write_text(json.dumps(doc, indent=1, default=_json_default))
+        tmp.write_text(json.dumps(_clean(doc), indent=1, default=_json_default, allow_nan=False))
     with atomic_path(out / "report.md") as tmp:
         tmp.write_text("\n".join(md))
     return doc
@@ -424,3 +424,18 @@ def _json_default(o):
     if isinstance(o, tuple):
         return list(o)
     return str(o)
+
+
+def _clean(o):
+    """Strict JSON: non-finite floats become null (recursively)."""
+    if isinstance(o, dict):
+        return {str(k): _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _clean(o.tolist())
+    if isinstance(o, (float, np.floating)):
+        return _f(o)
+    if isinstance(o, np.integer):
+        return int(o)
+    return o
