@@ -26,7 +26,7 @@ import numpy as np
 from textile_dsl.api import load
 from textile_dsl.calibration import before_after_table, calibrate
 from textile_dsl.ensemble import PROCEDURES, run_ensemble
-from textile_dsl.report import (_curves_md, acceptance, figure_curves, figure_histograms, figure_narrowing,
+from textile_dsl.report import (curves_markdown, acceptance, figure_curves, figure_histograms, figure_narrowing,
                                 markdown_table, size_study)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,7 +101,7 @@ def main():
         md.append(f"### Procedure `{proc}` ({res.elapsed:.1f} s)\n")
         md.append(markdown_table(acc["rows"]))
         md.append("\nAgainst the paper's Table 4 (same targets):\n\n" + paper_md(acc["rows"], proc))
-        md.append("\nSystematic curves (locus):\n\n" + _curves_md(acc["curves"]))
+        md.append("\nSystematic curves (locus):\n\n" + curves_markdown(acc["curves"]))
         summary.append((f"uncalibrated {proc}: curves within 2 % of thickness",
                         all(r["ok"] for r in acc["curves"])))
         if proc == "markov":
@@ -158,7 +158,7 @@ def main():
                   "Tolerances σ ±5 %, ζ ±10 %, curves 2 % of the thickness; targets and target curves are the "
                   "bundled file's.\n\n")
         md.append(markdown_table(accc["rows"]))
-        md.append("\n" + _curves_md(accc["curves"]))
+        md.append("\n" + curves_markdown(accc["curves"]))
         summary.append((f"calibrated on {a.cal_n} with curves, fresh seeds, {n_check} specimens: σ within ±5 %, ζ within ±10 %",
                         all(r["sigma_ok"] and r["zeta_ok"] for r in accc["rows"])))
         summary.append((f"calibrated on {a.cal_n} with curves, fresh seeds, {n_check} specimens: curves within 2 % of thickness",
@@ -174,7 +174,7 @@ def main():
     res = run_ensemble(topo, a.curve_n, seed=2, grid=grid, workers=a.workers, keep_trial=True)
     col, tcol = res.collate(), res.collate(trial=True)
     accn = acceptance(col, arch, 0.10, 0.25, 0.02, trial=tcol)
-    md.append(_curves_md(accn["curves"]))
+    md.append(curves_markdown(accn["curves"]))
     md.append("\n" + markdown_table(accn["rows"], f"σ and ζ of the same {a.curve_n}-specimen ensemble"))
     summary.append((f"curves within 2 % of thickness ({a.curve_n} specimens)", all(r["ok"] for r in accn["curves"])))
 

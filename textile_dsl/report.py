@@ -26,6 +26,7 @@ from ._util import atomic_path
 from .model import VARIABLES
 
 __all__ = ["comparison_rows", "acceptance", "curve_rows", "write_report", "size_study", "markdown_table",
+           "curves_markdown", "figure_curves", "figure_histograms", "figure_narrowing",
            "LOCUS", "UNITS"]
 
 #: the tow-locus variables of the acceptance criteria
@@ -152,7 +153,8 @@ def markdown_table(rows: list[dict], title: str | None = None) -> str:
     return "\n".join(out) + "\n"
 
 
-def _curves_md(crows) -> str:
+def curves_markdown(crows) -> str:
+    """Markdown table of :func:`curve_rows` (deviations in tow thicknesses)."""
     out = ["| genus | variable | tow thickness t (mm) | max abs(out - in) / t | max SE of curve / t | "
            "noise-corrected RMS(out - in) / t | max abs(final - trial) / t | pass |",
            "|---|---|---|---|---|---|---|---|"]
@@ -393,7 +395,7 @@ def write_report(out_dir, arch, runs: dict, study: dict | None = None, meta: dic
         md.append(markdown_table(rows, "Target vs output (relative error ± jackknife standard error)"))
         if trows is not None:
             md.append("\n" + markdown_table(trows, "Trial tows (before corrections) vs target"))
-        md.append("\n**Systematic curves: output vs input**\n\n" + _curves_md(crows))
+        md.append("\n**Systematic curves: output vs input**\n\n" + curves_markdown(crows))
         md.append("\n" + "\n".join(f"![{k}]({v})" for k, v in figs.items()) + "\n")
     if study:
         fn = out / "narrowing.png"
