@@ -64,6 +64,22 @@ def paper_md(rows, proc) -> str:
     return "\n".join(out) + "\n"
 
 
+def worst_stats(acc) -> str:
+    """The parameter nearest to (or furthest beyond) its tolerance."""
+    best = None
+    for r in acc["rows"]:
+        for what, err, tol in (("σ", r["sigma_err"], acc["sigma_tol"]), ("ζ", r["zeta_err"], acc["zeta_tol"])):
+            q = float("inf") if err is None else abs(err) / tol
+            if best is None or q > best[0]:
+                best = (q, f"{r['genus']}.{r['variable']} {what} {err:+.1%} (tol ±{tol:.0%})")
+    return best[1] if best else ""
+
+
+def worst_curve(acc) -> str:
+    r = max(acc["curves"], key=lambda r: r["relative_to_thickness"])
+    return f"{r['genus']}.{r['variable']} {r['relative_to_thickness']:.1%} of t (tol {acc['curve_tol']:.0%})"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("-n", type=int, default=200)
@@ -97,13 +113,13 @@ def main():
         acc = acceptance(col, arch, 0.10, 0.25, 0.02, trial=tcol)
         uncal[proc] = (res, col, tcol, acc)
         summary.append((f"uncalibrated {proc}: σ within ±10 %, ζ within ±25 %",
-                        all(r["sigma_ok"] and r["zeta_ok"] for r in acc["rows"])))
+                        all(r["sigma_ok"] and r["zeta_ok"] for r in acc["rows"]), worst_stats(acc)))
         md.append(f"### Procedure `{proc}` ({res.elapsed:.1f} s)\n")
         md.append(markdown_table(acc["rows"]))
         md.append("\nAgainst the paper's Table 4 (same targets):\n\n" + paper_md(acc["rows"], proc))
         md.append("\nSystematic curves (locus):\n\n" + curves_markdown(acc["curves"]))
         summary.append((f"uncalibrated {proc}: curves within 2 % of thickness",
-                        all(r["ok"] for r in acc["curves"])))
+                        all(r["ok"] for r in acc["curves"]), worst_curve(acc)))
         if proc == "markov":
             figure_curves(figdir / "curves_markov.png", col, tcol, ("xi", "z", "area"),
                           title=f"angle_interlock: systematic curves, Markov, {a.n} specimens 120x60")
@@ -124,14 +140,17 @@ def main():
     md.append(before_after_table(cal200))
     ok200 = all(abs(cal200.outputs[k][0] / t[0] - 1) <= 0.05 and abs(cal200.outputs[k][1] / t[1] - 1) <= 0.10
                 for k, t in cal200.targets.items())
-    summary.append((f"calibrated ({a.n}-specimen calibration ensemble): σ within ±5 %, ζ within ±10 %", ok200))
+    worst200 = max(((max(abs(cal200.outputs[k][0] / t[0] - 1) / 0.05, abs(cal200.outputs[k][1] / t[1] - 1) / 0.10), k)
+                    for k, t in cal200.targets.items()))
+    summary.append((f"calibrated ({a.n}-specimen calibration ensemble): σ within ±5 %, ζ within ±10 %", ok200,
+                    f"{worst200[1][0]}.{worst200[1][1]} at {worst200[0]:.2f} × tol"))
     res = run_ensemble(cal200.architecture.compile(cells=(1, 1)), a.n, seed=1, grid=grid, workers=a.workers,
                        keep_trial=False)
     acc200 = acceptance(res.collate(), arch, 0.05, 0.10, 0.02)
     md.append(f"\nThe same calibrated inputs on fresh seeds (seed 1, {a.n} specimens):\n\n")
     md.append(markdown_table(acc200["rows"]))
     summary.append((f"  same inputs, fresh seeds, {a.n} specimens: σ within ±5 %, ζ within ±10 %",
-                    all(r["sigma_ok"] and r["zeta_ok"] for r in acc200["rows"])))
+                    all(r["sigma_ok"] and r["zeta_ok"] for r in acc200["rows"]), worst_stats(acc200)))
     md.append("\n### 2b. Calibration on 1000 specimens, with the systematic curves\n\n")
     t0 = time.perf_counter()
     cal = calibrate(arch, n=a.cal_n, seed=0, cells=(1, 1), grid=grid, procedure="markov", variables=("xi", "z"),
@@ -160,10 +179,11 @@ def main():
         md.append(markdown_table(accc["rows"]))
         md.append("\n" + curves_markdown(accc["curves"]))
         summary.append((f"calibrated on {a.cal_n} with curves, fresh seeds, {n_check} specimens: σ within ±5 %, ζ within ±10 %",
-                        all(r["sigma_ok"] and r["zeta_ok"] for r in accc["rows"])))
+                        all(r["sigma_ok"] and r["zeta_ok"] for r in accc["rows"]), worst_stats(accc)))
         summary.append((f"calibrated on {a.cal_n} with curves, fresh seeds, {n_check} specimens: curves within 2 % of thickness",
-                        all(r["ok"] for r in accc["curves"])))
-    summary.append(("both calibrations converged", cal.converged and cal200.converged))
+                        all(r["ok"] for r in accc["curves"]), worst_curve(accc)))
+    summary.append(("both calibrations converged", cal.converged and cal200.converged,
+                    f"{len(cal200.history)} and {len(cal.history)} iterations"))
 
     # 3. curves with a larger ensemble
     md.append(f"## 3. Systematic curves with {a.curve_n} specimens\n")
@@ -176,7 +196,8 @@ def main():
     accn = acceptance(col, arch, 0.10, 0.25, 0.02, trial=tcol)
     md.append(curves_markdown(accn["curves"]))
     md.append("\n" + markdown_table(accn["rows"], f"σ and ζ of the same {a.curve_n}-specimen ensemble"))
-    summary.append((f"curves within 2 % of thickness ({a.curve_n} specimens)", all(r["ok"] for r in accn["curves"])))
+    summary.append((f"uncalibrated, {a.curve_n} specimens: curves within 2 % of thickness",
+                    all(r["ok"] for r in accn["curves"]), worst_curve(accn)))
 
     # 4. size study
     md.append("## 4. Specimen size: W^(-1/2) narrowing (Fig. 13)\n")
@@ -193,7 +214,8 @@ def main():
               + ", ".join(f"{k} {s:+.2f}" for k, s in st["slope"].items()) + "\n")
     md.append("![narrowing](validation/narrowing.png)\n")
     slopes = np.array(list(st["slope"].values()))
-    summary.append(("W^(-1/2): mean slope within [-0.65, -0.35]", bool(-0.65 <= slopes.mean() <= -0.35)))
+    summary.append(("W^(-1/2): mean slope within [-0.65, -0.35]", bool(-0.65 <= slopes.mean() <= -0.35),
+                    f"mean slope {slopes.mean():+.2f}, range {slopes.min():+.2f} … {slopes.max():+.2f}"))
 
     # reading the results
     mk = uncal["markov"][3]["rows"]
@@ -240,8 +262,8 @@ def main():
             f"(python {platform.python_version()}, {a.workers} worker processes, {total:.0f} s in total; "
             f"command line `{' '.join(sys.argv)}`).  Estimators: see `docs/method.md`, "
             "\"Statistics of specimens\".\n",
-            "## Summary\n", "| criterion | met |", "|---|---|"]
-    head += [f"| {c} | {'yes' if ok else '**no**'} |" for c, ok in summary]
+            "## Summary\n", "| criterion | met | worst case |", "|---|---|---|"]
+    head += [f"| {c} | {'yes' if ok else '**no**'} | {w} |" for c, ok, w in summary]
     head.append("")
     with open(out, "w") as fh:
         fh.write("\n".join(head) + "\n" + "\n".join(md))
