@@ -75,6 +75,9 @@ def test_fit_zeta_exact_on_exponential():
     res = fit_zeta(S, N, ds)
     assert res["status"] == "extrapolated" and res["zeta"] == pytest.approx(zeta, rel=1e-9)
     assert np.isnan(res["R"][11:]).all()
+    # white noise: R(1) <= 0 -> undefined; a single usable lag -> undefined
+    assert fit_zeta(np.array([10.0, -1.0, 0.5]), np.full(3, 100.0), ds)["status"] == "undefined"
+    assert np.isnan(fit_zeta(np.array([10.0, 5.0]), np.array([100.0, 5.0]), ds)["zeta"])
 
 
 def test_lag_sums_match_direct_loop():

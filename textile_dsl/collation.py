@@ -148,12 +148,8 @@ def fit_zeta(S: np.ndarray, N: np.ndarray, ds: float, min_pairs: int = 20) -> di
         status = "extrapolated"
     ks = np.arange(1, k1 + 1)
     ks = ks[R[ks] > 0]
-    if ks.size == 0:
-        # R dropped below zero at the very first lag: shorter than one grid step
-        if status == "ok":
-            return {"zeta": float(ds / max(-np.log(max(R[1], 1e-12)), 1.0)) if R[1] > 0 else float("nan"),
-                    "status": "undefined", "lags_used": k1, "R": R, "d": d}
-        return {"zeta": float("nan"), "status": "undefined", "lags_used": 0, "R": R, "d": d}
+    if ks.size == 0:  # R <= 0 already at the first lag: correlation shorter than one grid step
+        return {"zeta": float("nan"), "status": "undefined", "lags_used": int(k1), "R": R, "d": d}
     dk = d[ks]
     lr = np.log(R[ks])
     denom = float(np.sum(dk * lr))
