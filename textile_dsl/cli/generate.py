@@ -78,7 +78,36 @@ def register(subparsers) -> None:
     p.add_argument("--keep-trial", action="store_true", help="also store the uncorrected trial tows (trial_*)")
     p.add_argument("-o", "--output", action="append", default=None, metavar="PATH",
                    help="output file; format from the suffix (.npz .vtu .msh .inp .vti .npy); repeatable")
+    p.add_argument("-O", "--export-option", action="append", default=None, metavar="KEY=VALUE",
+                   help="option for the mesh/voxel writers, e.g. hex_type=C3D8R, smooth_edges=true, nz=40; "
+                        "repeatable (see docs/formats.md)")
     p.set_defaults(func=handler)
+
+
+def parse_export_options(items: list[str] | None) -> dict:
+    """``["nz=40", "smooth_edges=true", "hex_type=C3D8R"]`` -> ``{"nz": 40, "smooth_edges": True, ...}``."""
+    options: dict = {}
+    for item in items or []:
+        key, sep, text = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep or not key.isidentifier():
+            raise OptionError(f"--export-option must look like KEY=VALUE (e.g. hex_type=C3D8R), not {item!r}")
+        text = text.strip()
+        value: object
+        if text.lower() in ("true", "yes", "on"):
+            value = True
+        elif text.lower() in ("false", "no", "off"):
+            value = False
+        else:
+            try:
+                value = int(text)
+            except ValueError:
+                try:
+                    value = float(text)
+                except ValueError:
+                    value = text
+        options[key] = value
+    return options
 
 
 def _spacing(text):
@@ -101,6 +130,7 @@ def handler(args) -> int:
         raise OptionError("no output: give at least one -o PATH (e.g. -o specimen.npz)")
     from pathlib import Path
 
+    export_options = parse_export_options(args.export_option)
     for o in outputs:  # fail before generating anything
         if Path(o).suffix.lower() not in supported_suffixes():
             raise OptionError(f"cannot write {o!r}: unknown output suffix; use one of "
@@ -140,7 +170,7 @@ def handler(args) -> int:
         if bar is not None:
             bar.close()
     for o in outputs:
-        write_specimen(o, spec)
+        write_specimen(o, spec, **({} if o.lower().endswith(".npz") else export_options))
     st = spec.stats
     nx, ny = st["grid"]
     print(f"{arch.name} (seed {spec.seed}): {st['tows']} tows, {st['occupied_points']} occupied points "

@@ -32,4 +32,11 @@ def write_specimen(path: str | os.PathLike, specimen, **options) -> None:
         raise OptionError(f"cannot write {str(path)!r}: unknown output suffix {suffix or '(none)'!r}; "
                           f"use one of {', '.join(supported_suffixes())}")
     module, func = WRITERS[suffix]
-    getattr(importlib.import_module(module), func)(path, specimen, **options)
+    writer = getattr(importlib.import_module(module), func)
+    try:
+        writer(path, specimen, **options)
+    except TypeError as exc:  # an option the writer does not know: the user's error, not a bug
+        if "unexpected keyword argument" not in str(exc):
+            raise
+        name = str(exc).rsplit("argument", 1)[-1].strip(" '\"")
+        raise OptionError(f"the {suffix} writer has no option {name!r} (see docs/formats.md)") from None

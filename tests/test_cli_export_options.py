@@ -1,0 +1,38 @@
+"""``generate -O KEY=VALUE`` reaches the mesh/voxel writers; unknown options are user errors."""
+
+import numpy as np
+import pytest
+
+from textile_dsl.cli import main
+from textile_dsl.cli.generate import parse_export_options
+from textile_dsl.errors import OptionError
+
+
+def test_parse_export_options_types():
+    assert parse_export_options(["nz=40", "dz=0.01", "smooth_edges=true", "hex_type=C3D8R", "fibre=off"]) == {
+        "nz": 40, "dz": 0.01, "smooth_edges": True, "hex_type": "C3D8R", "fibre": False}
+    with pytest.raises(OptionError):
+        parse_export_options(["nz"])
+    with pytest.raises(OptionError):
+        parse_export_options(["1x=2"])
+
+
+def test_element_type_reaches_the_abaqus_writer(tmp_path, capsys):
+    out = tmp_path / "s.inp"
+    assert main(["generate", "plain_weave", "--seed", "3", "-o", str(out), "-O", "hex_type=C3D8R"]) == 0
+    text = out.read_text()
+    assert "*Element, type=C3D8R" in text and "type=C3D8," not in text
+
+
+def test_voxel_resolution_reaches_the_voxel_writer(tmp_path):
+    out = tmp_path / "s.npy"
+    assert main(["generate", "plain_weave", "--seed", "3", "-o", str(out), "-O", "nz=7"]) == 0
+    assert np.load(out).shape[2] == 7  # index order [i, j, k] = (x, y, z)
+
+
+def test_unknown_option_is_a_clean_error_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "s.vtu"
+    assert main(["generate", "plain_weave", "--seed", "3", "-o", str(out), "-O", "no_such_option=1"]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_option" in err and "Traceback" not in err
+    assert not out.exists() and not list(tmp_path.iterdir())
