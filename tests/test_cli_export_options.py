@@ -36,3 +36,11 @@ def test_unknown_option_is_a_clean_error_and_writes_nothing(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no_such_option" in err and "Traceback" not in err
     assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_unwritable_output_is_a_clean_error(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    assert main(["generate", "plain_weave", "--seed", "3", "-o", str(blocker / "s.npz")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and "Traceback" not in err

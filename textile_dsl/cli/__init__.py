@@ -48,6 +48,10 @@ def main(argv: list[str] | None = None) -> int:
     except TextileError as exc:
         print(exc.format(), file=sys.stderr)
         return exc.exit_code
+    except OSError as exc:  # a file that cannot be read or written: the environment, not a bug
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
