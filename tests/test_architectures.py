@@ -233,7 +233,7 @@ def test_braid_bias_tows_interlace_one_over_one_under(braid):
     assert n_checked > 0
 
 
-@pytest.mark.parametrize("name", ["angle_interlock", "triaxial_braid"])
+@pytest.mark.parametrize("name", ["plain_weave", "angle_interlock", "triaxial_braid"])
 def test_nominal_sections_never_interpenetrate(name):
     """Stricter than the crossover test: sections compared at every grid point two genera share."""
     t = textile_dsl.load(name).compile(cells=(2, 2))
@@ -242,11 +242,20 @@ def test_nominal_sections_never_interpenetrate(name):
     assert not rep.warnings, rep.format()
 
 
-def test_plain_weave_sections_touch_slightly():
-    """The plain weave's linear z profiles let the sections overlap slightly off the crossover
-    centre (warnings, by ~0.01 mm, less than a tenth of the tow height)."""
-    t = textile_dsl.load("plain_weave").compile(cells=(1, 1))
-    rep = check_topology(t, rules=("sections",), grid_spacing=0.05)
-    assert rep.ok and len(rep.warnings) == 4  # one per crossover
+def test_plain_weave_plateaus_clear_the_sections():
+    """The plain weave's plateau z profiles (+-0.065 mm over 1.2 mm around each crossover) keep the
+    nominal sections apart; the straight profile it used before (peaks +-0.07 at s = 1, 3) did not."""
+    arch = textile_dsl.load("plain_weave")
+    warp = arch.genus("warp")
+    assert warp.profiles["z"](0.4) == warp.profiles["z"](1.6) == pytest.approx(0.065)
     h = section_height(0.12, 10.0)
+    assert 2 * 0.065 > h  # a clearance at the crossover centre
+    rep = check_topology(arch.compile(cells=(1, 1)), rules=("sections",), grid_spacing=0.05)
+    assert rep.ok and not rep.warnings, rep.format()
+    lin = arch.model_copy(deep=True)
+    for g, sign in ((lin.genus("warp"), 1), (lin.genus("weft"), -1)):
+        g.profiles["z"] = g.profiles["z"].model_copy(
+            update={"points": [(1.0, sign * 0.07), (3.0, -sign * 0.07)]})
+    rep = check_topology(lin.compile(cells=(1, 1)), rules=("sections",), grid_spacing=0.05)
+    assert rep.ok and len(rep.warnings) == 4  # one per crossover, by less than a tenth of the height
     assert all(0 < w.data["max"] < 0.1 * h for w in rep.warnings)

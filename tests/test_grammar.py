@@ -100,9 +100,10 @@ def test_plain_weave_model_values():
         assert g.profiles["xi"](1.3) == 0.0 and g.profiles["angle"](2.0) == 0.0
         assert (g.sigma("z"), g.zeta("z"), g.sigma("area")) == (0.01, 3.0, 0.005)
         assert g.sigma("aspect") == 0.0
-    assert warp.profiles["z"].points == [(1.0, 0.07), (3.0, -0.07)]
-    assert warp.profiles["z"](2.0) == pytest.approx(0.0) and warp.profiles["z"](5.0) == pytest.approx(0.07)
-    assert weft.profiles["z"].points == [(1.0, -0.07), (3.0, 0.07)]
+    assert warp.profiles["z"].points == [(0.4, 0.065), (1.6, 0.065), (2.4, -0.065), (3.6, -0.065)]
+    assert warp.profiles["z"](2.0) == pytest.approx(0.0) and warp.profiles["z"](5.0) == pytest.approx(0.065)
+    assert warp.profiles["z"](0.0) == pytest.approx(0.0)  # the ramp wrapping from 3.6 to 0.4 + 4
+    assert weft.profiles["z"].points == [(0.4, -0.065), (1.6, -0.065), (2.4, 0.065), (3.6, 0.065)]
     (rule,) = arch.crossings
     assert (rule.a, rule.b, rule.table, rule.pattern) == ("warp", "weft", [[1, -1], [-1, 1]], None)
     assert arch.source_file == str(PLAIN)
@@ -125,8 +126,8 @@ def test_units_are_converted_and_defaults_follow_units_statement():
     um = (text.replace("4.0 mm x 4.0 mm", "4000 x 4000").replace("0.30 mm", "300")
           .replace("2.0 mm", "2000").replace("1.0 mm", "1000").replace("4.0 mm", "4000").replace("0 mm", "0")
           .replace("0.12 mm2", "120000").replace("angle 0 deg", "angle 0")
-          .replace("[1.0: 0.07, 3.0: -0.07]", "[1000: 70, 3000: -70]")
-          .replace("[1.0: -0.07, 3.0: 0.07]", "[1000: -70, 3000: 70]")
+          .replace("[0.4: 0.065, 1.6: 0.065, 2.4: -0.065, 3.6: -0.065]", "[400: 65, 1600: 65, 2400: -65, 3600: -65]")
+          .replace("[0.4: -0.065, 1.6: -0.065, 2.4: 0.065, 3.6: 0.065]", "[400: -65, 1600: -65, 2400: 65, 3600: 65]")
           .replace("sigma 0.02 zeta 3.0", "sigma 20 zeta 3000").replace("sigma 0.01 zeta 3.0", "sigma 10 zeta 3000")
           .replace("sigma 0.005 zeta 3.0", "sigma 5000 zeta 3000")
           .replace("textile plain_weave {", "textile plain_weave {\n units um rad"))
@@ -332,6 +333,21 @@ def test_examples_in_language_doc_parse():
     assert len(sources) >= 4
     for src in sources:
         assert parse_architecture(src, filename="language.md").genera
+
+
+def test_readme_and_language_doc_quote_the_bundled_files_verbatim():
+    """The README's example and docs/language.md's worked examples are the shipped files."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    if not (root / "README.md").is_file() or not (root / "docs" / "language.md").is_file():
+        pytest.skip("README.md / docs not in this tree")
+    quoted = {name: re.findall(r"^```[a-z]*\n(.*?)\n```$", (root / name).read_text(), re.S | re.M)
+              for name in ("README.md", "docs/language.md")}
+    arch_dir = resource_dir("architectures")
+    assert (arch_dir / "plain_weave.tex").read_text().rstrip("\n") in quoted["README.md"]
+    for name in ("plain_weave", "triaxial_braid", "angle_interlock"):
+        assert (arch_dir / f"{name}.tex").read_text().rstrip("\n") in quoted["docs/language.md"], name
 
 
 def test_number_unit_without_space():
