@@ -12,7 +12,7 @@ from textile_dsl.generator.grid import make_grid
 from textile_dsl.generator.verify import check_occupancy, point_pairs
 
 ARCHS = ["plain_weave", "angle_interlock", "triaxial_braid"]
-SEEDS = [0, 1, 7]
+SEEDS = list(range(8))
 
 
 @pytest.fixture(scope="module", params=ARCHS)
@@ -40,14 +40,43 @@ def test_zero_interpenetration_and_zorder(topo, specimens):
 
 
 def test_trial_tows_interpenetrate(topo, specimens):
-    """The corrections are exercised: every trial specimen has errors, the output none."""
+    """The corrections are exercised: the trial specimens have errors, the output none.
+
+    Not every single seed need interpenetrate (a plain weave with small deviations can come out
+    clean by chance), so this asserts it for most of the specimens and corrections wherever the
+    trial has an overlap.
+    """
+    with_overlap = 0
     for (s, p), sp in specimens.items():
         for o in (sp.occ, sp.trial):  # both sorted by (tow, i, j), one record per (tow, point)
             key = (o.tow.astype(np.int64) * len(sp.x) + o.i) * len(sp.y) + o.j
             assert np.all(np.diff(key) > 0)
         c = _check(topo, sp.trial, len(sp.y))
-        assert c["overlaps"] > 0
-        assert sp.stats["zorder_points"] > 0
+        if c["overlaps"] > 0:
+            with_overlap += 1
+            assert sp.stats["corrections"] > 0
+    assert with_overlap >= 0.75 * len(specimens)
+
+
+@pytest.mark.parametrize("name", ARCHS)
+def test_zorder_enforces_Oz_against_the_trial_geometry(name):
+    """With every crossing rule inverted, the trial tows pass on the wrong side at every crossover:
+    the output must still obey O^(z) everywhere (a z-ordering that kept the trial order, or ignored
+    O^(z), fails here even where the bundled files' trial order happens to be right)."""
+    arch = load(name)
+    for r in arch.crossings:
+        r.table = [[-v for v in row] for row in r.table]
+    topo = arch.compile(cells=(1, 1))
+    sp = generate(topo, rng=5, keep_trial=True)
+    trial = _check(topo, sp.trial, len(sp.y))
+    assert trial["order_errors"] > 100
+    out = _check(topo, sp.occ, len(sp.y))
+    assert out["overlaps"] == 0 and out["order_errors"] == 0
+    o = sp.occ
+    a, b = point_pairs(o.tow, o.i, o.j, len(sp.y))
+    rel = np.asarray(topo.Oz)[o.tow[a], o.tow[b]]
+    assert np.all(o.zlo[a[rel == 1]] >= o.zhi[b[rel == 1]] - 1e-9)
+    assert np.all(o.zlo[b[rel == -1]] >= o.zhi[a[rel == -1]] - 1e-9)
 
 
 def test_different_genus_cohabitants_follow_Oz(topo, specimens):
