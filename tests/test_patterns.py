@@ -262,3 +262,20 @@ def test_pattern_generates_without_interpenetration(label, args):
     spec = _generate(topo, spacing=0.1)
     assert len(spec.occ) > 0
     assert _interpenetration(spec) <= 1e-9
+
+
+def test_docs_show_a_drawdown_picture_of_every_pattern_family():
+    """docs/language.md (and docs/weaves.md) picture each named pattern; the PNGs exist."""
+    import re
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    if not (docs / "language.md").is_file():
+        pytest.skip("docs not in this tree")
+    for page in ("language.md", "weaves.md"):
+        text = (docs / page).read_text()
+        images = re.findall(r"!\[[^\]]*\]\((img/weave_[^)]+\.png)\)", text)
+        assert {"plain", "twill", "satin", "basket"} <= {Path(i).stem.split("_")[1] for i in images}, page
+        assert {"img/weave_satin_4.png", "img/weave_satin_6.png"} <= set(images), page
+        for img in images:
+            assert (docs / img).is_file() and (docs / img).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", img
