@@ -142,3 +142,19 @@ def test_writers_accept_a_prebuilt_mesh(tmp_path, specimens):
     assert m2 is m
     r = meshio.read(tmp_path / "m.vtu")
     np.testing.assert_allclose(r.points, m.points)
+
+
+def test_same_seed_same_export_bytes(tmp_path):
+    """The same seed gives byte-identical .npz, .vtu, .inp, .msh and .vti files (CLI, real generator)."""
+    from textile_dsl.cli import main
+
+    sufs = (".npz", ".vtu", ".inp", ".msh", ".vti")
+    for run in ("a", "b"):
+        args = ["generate", "angle_interlock", "--cells", "1x1", "--seed", "3", "--keep-trial"]
+        for s in sufs:
+            args += ["-o", str(tmp_path / f"{run}{s}")]
+        assert main(args) == 0
+    for s in sufs:
+        assert (tmp_path / f"a{s}").read_bytes() == (tmp_path / f"b{s}").read_bytes(), s
+    assert main(["generate", "angle_interlock", "--cells", "1x1", "--seed", "4", "-o", str(tmp_path / "c.inp")]) == 0
+    assert (tmp_path / "c.inp").read_bytes() != (tmp_path / "a.inp").read_bytes()
