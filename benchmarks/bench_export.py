@@ -112,7 +112,7 @@ def main() -> None:
         if tune_allocator is not None:
             tune_allocator()
     v = bench_voxels(args.repeat)
-    print(f"voxels: plain weave 2x2 cells, grid {v['grid']}, {v['occupied_points']} occupied points -> "
+    print(f"voxels: plain weave 2x2 cells, grid {v['grid']}, {v['occupied_points']} (tow, grid point) records -> "
           f"{v['shape'][0]}x{v['shape'][1]}x{v['shape'][2]} voxels (best of {args.repeat})")
     print(f"  build mesh {v['mesh_s'] * 1e3:.1f} ms, voxelize {v['voxelize_s'] * 1e3:.1f} ms, "
           f"write .npy {v['npy_s'] * 1e3:.1f} ms, write .vti {v['vti_s'] * 1e3:.1f} ms; "
@@ -122,7 +122,7 @@ def main() -> None:
     if not args.skip_panel:
         p = bench_panel(25.0 if args.quick else 100.0)
         print(f"panel: angle interlock {p['size_mm']:.0f} mm x {p['size_mm']:.0f} mm, grid {p['grid']}, "
-              f"{p['tows']} tows, {p['occupied_points']} occupied points (generate {p['generate_s']:.2f} s)")
+              f"{p['tows']} tows, {p['occupied_points']} (tow, grid point) records (generate {p['generate_s']:.2f} s)")
         print(f"  build mesh {p['mesh_s']:.2f} s wall / {p['mesh_cpu_s']:.2f} s CPU ({p['nodes']} nodes, "
               f"{p['hexahedra']} hexahedra, {p['wedges']} wedges), write VTU {p['write_vtu_s']:.2f} s wall / "
               f"{p['write_vtu_cpu_s']:.2f} s CPU ({p['vtu_MB']:.0f} MB)")
