@@ -155,3 +155,17 @@ def test_hexahedron_wedge_conflicts_resolved_by_nearest_centre():
     expect = np.where(in_a & ~in_b, 1, 0) + np.where(in_b & ~in_a, 3, 0)
     expect = np.where(both, np.where(d_a <= d_b, 1, 3), expect)
     np.testing.assert_array_equal(img.labels, expect)
+
+
+@pytest.mark.parametrize("name", ["plain_weave", "angle_interlock", "triaxial_braid"])
+def test_tow_solids_overlap_only_slightly_between_grid_points(name):
+    """The solids of two tows can overlap between grid points (a hexahedron's bilinear and a wedge's
+    linear interpolation of ordered corner values differ inside a cell; the bias tows of the braid
+    have many wedges): bounded at 1e-3 of the tow volume, and none on the grid points themselves."""
+    import textile_dsl as td
+
+    spec = td.generate(td.load(name).compile(cells=(1, 1)), rng=2)
+    fine = voxelize(spec, nx=2 * len(spec.x), ny=2 * len(spec.y), nz=200)
+    assert fine.conflicts <= 1e-3 * np.count_nonzero(fine.labels)
+    on_grid = voxelize(spec, nx=len(spec.x), ny=len(spec.y), nz=100)  # columns at the grid points
+    assert on_grid.conflicts == 0
