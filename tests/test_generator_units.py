@@ -325,3 +325,19 @@ def test_break_cycles_drops_the_thinnest_edge_sliver_and_keeps_areas():
     out2, info2 = break_cycles(_records([(0, 0, 0, [(0.0, 0.1)] * 3), (1, 0, 2, [(0.0, 0.002)] * 3),
                                          (2, 0, 1, [(0.0, 0.1)] * 3)]), Oz2, ny=10)
     assert info2["cycle_points"] == 0 and len(out2.tow) == 9
+
+
+def test_edge_retreat_counts_rows_left_when_out_of_passes(monkeypatch):
+    import textile_dsl.generator.edge_retreat as er
+
+    genus = np.array([0, 0])
+    Orho = np.array([[0, -1], [1, 0]], np.int8)
+    secs = []
+    for r in range(3):
+        secs.append((0, r, 0, [(0.0, 0.1)] * 6))
+        secs.append((1, r, 4, [(0.05, 0.15) if r == 1 else (0.2, 0.3)] * 6))  # row 1 overlaps
+    _, _, info = edge_retreat(_records(secs), genus, Orho)
+    assert info["edge_retreat_unconverged"] == 0 and info["edge_retreat_rows"] == 3  # (i) row 1, (ii) rows 0, 2
+    monkeypatch.setattr(er, "MAX_PASSES", 0)
+    out, abut, info = edge_retreat(_records(secs), genus, Orho)
+    assert info["edge_retreat_unconverged"] == 3 and info["edge_retreat_rows"] == 0 and len(abut) == 0

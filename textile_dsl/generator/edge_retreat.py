@@ -18,7 +18,8 @@ the pair is tagged there.  Each retreated section is then dilated in z about its
 mid-surface by a factor ``1 + c w`` that decreases linearly from the retreated edge
 (w = 1) to the far edge (w = 0) (both edges retreated: uniform), with c chosen so that
 the section's area returns to its target (Fig. 7(c)).  The pass is repeated until no
-row qualifies (dilation can create new overlaps on other rows' neighbours).
+row qualifies (dilation can create new overlaps on other rows' neighbours), at most
+``MAX_PASSES`` times; rows still qualifying then are counted (``edge_retreat_unconverged``).
 
 Notes
 -----
@@ -124,8 +125,15 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray):
     """
     abut = []
     info = {"edge_retreat_rows": 0, "edge_retreat_passes": 0, "edge_retreat_area_unrestored": 0,
-            "edge_retreat_conflicts": 0}
-    for _ in range(MAX_PASSES):
+            "edge_retreat_conflicts": 0, "edge_retreat_unconverged": 0}
+    for _ in range(MAX_PASSES + 1):
+        if info["edge_retreat_passes"] == MAX_PASSES:
+            # out of passes: count the rows that would still qualify (left to the z-ordering)
+            left, right = same_genus_pairs(rec, genus, Orho)
+            if len(left):
+                mask, _, _ = pair_states(rec, left, right, rec.sec_start)
+                info["edge_retreat_unconverged"] = int(_flag_rows(rec, left, right, mask).sum())
+            break
         start = rec.sec_start
         left, right = same_genus_pairs(rec, genus, Orho)
         if len(left) == 0:
