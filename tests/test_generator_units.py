@@ -341,3 +341,22 @@ def test_edge_retreat_counts_rows_left_when_out_of_passes(monkeypatch):
     monkeypatch.setattr(er, "MAX_PASSES", 0)
     out, abut, info = edge_retreat(_records(secs), genus, Orho)
     assert info["edge_retreat_unconverged"] == 3 and info["edge_retreat_rows"] == 0 and len(abut) == 0
+
+
+def test_zorder_merges_subsets_that_overlap_after_restacking():
+    """Step (iv): {A, B} and {C, D} are separate error subsets; re-stacked, their blocks overlap, so
+    they merge and are re-stacked as one: contiguous B < A < D < C, lengths and the centre of mass of
+    all four unchanged."""
+    # tows A, B, C, D of genera 0..3: A over B, C over D, C and D over A and B
+    Oz = np.array([[0, 1, -1, -1], [-1, 0, -1, -1], [1, 1, 0, 1], [1, 1, -1, 0]], np.int8)
+    genus = np.arange(4)
+    lo = np.array([0.0, 0.5, 1.6, 2.0])
+    hi = np.array([1.0, 1.5, 2.6, 3.0])
+    # the two subsets' blocks after a first re-stacking: [-0.25, 1.75] and [1.3, 3.3] overlap
+    com = lambda a, b: np.sum(b * b - a * a) / 2 / np.sum(b - a)
+    assert com(lo[:2], hi[:2]) + 1.0 > com(lo[2:], hi[2:]) - 1.0
+    nlo, nhi, info = zorder(lo, hi, np.arange(4), np.zeros(4, np.int64), Oz, genus)
+    np.testing.assert_allclose(nhi - nlo, hi - lo, atol=1e-15)
+    assert nhi[1] == nlo[0] and nhi[0] == nlo[3] and nhi[3] == nlo[2]
+    assert com(nlo, nhi) == pytest.approx(com(lo, hi), abs=1e-14)
+    assert info["zorder_rounds"] >= 2
