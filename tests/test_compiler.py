@@ -303,6 +303,32 @@ def test_npz_and_json_round_trip(interlock, tmp_path):
     assert data["format"] == "textile-dsl topology" and data["tow_names"][0] == "warp1"
 
 
+def test_cli_topology_npz_has_the_issue_keys_and_dtypes(tmp_path):
+    """The downstream contract (issue 2, section 7) read back with numpy alone, from the CLI."""
+    from textile_dsl.cli import main
+
+    out = tmp_path / "topology.npz"
+    assert main(["compile", "angle_interlock", "--cells", "2x1", "-o", str(out)]) == 0
+    t = textile_dsl.load("angle_interlock").compile(cells=(2, 1))
+    nt, k = t.n_tows, len(t.crossings)
+    with np.load(out) as d:
+        spec = {"tow_names": ("U", (nt,)), "genus": (np.int32, (nt,)), "genus_names": ("U", (4,)),
+                "Oz": (np.int8, (nt, nt)), "Orho": (np.int8, (nt, nt)), "tow_axis": (np.int8, (nt,)),
+                "tow_direction": (np.float64, (nt, 2)), "tow_offset": (np.float64, (nt,)),
+                "crossings": (np.int32, (k, 2)), "crossing_xy": (np.float64, (k, 2))}
+        for key, (dtype, shape) in spec.items():
+            a = d[key]
+            assert a.shape == shape, key
+            assert (a.dtype.kind == "U") if dtype == "U" else (a.dtype == dtype), (key, a.dtype)
+        assert list(d["genus_names"]) == ["warp", "top_weft", "center_weft", "bottom_weft"]
+        assert nt == 4 + 3 * 8 and d["tow_names"][0] == "warp1"
+        # warps run along x (axis 0), wefts along y (axis 1); unit directions
+        assert set(d["tow_axis"][d["genus"] == 0]) == {0} and set(d["tow_axis"][d["genus"] > 0]) == {1}
+        np.testing.assert_allclose(np.hypot(*d["tow_direction"].T), 1.0)
+        np.testing.assert_array_equal(d["Oz"], -d["Oz"].T)
+        np.testing.assert_array_equal(d["Orho"], -d["Orho"].T)
+
+
 # ---------------------------------------------------------------------------------------------
 # property test: any two directions, any offsets and sizes
 

@@ -3,6 +3,7 @@ tables through the parser, the topology checker, and generation without interpen
 
 from __future__ import annotations
 
+import re
 from math import gcd
 
 import numpy as np
@@ -257,11 +258,25 @@ def _interpenetration(spec) -> float:
 def test_pattern_generates_without_interpenetration(label, args):
     from textile_dsl.parser import parse_architecture
 
-    arch = parse_architecture(_tex_pair(label, args)[0])
+    from textile_dsl.generator import generate
+
+    # the imported nominal geometry is clean (plateau z profiles), so add the kind of random
+    # deviations a real file declares: the trial tows then interpenetrate and must be corrected
+    tex = re.sub(r"(    profile z \[.*\]\n)", r"\1    stochastic z sigma 0.03 zeta 2.0\n"
+                 r"    stochastic xi sigma 0.05 zeta 2.0\n", _tex_pair(label, args)[0])
+    arch = parse_architecture(tex)
+    assert all(g.sigma("z") == 0.03 for g in arch.genera)
     topo = arch.compile(cells=(1, 1))
-    spec = _generate(topo, spacing=0.1)
+    spec = generate(topo, spacing=0.1, rng=1, keep_trial=True)
     assert len(spec.occ) > 0
+    assert _interpenetration(_Occ(spec.trial)) > 0.01  # the corrections had work to do
+    assert spec.stats["zorder_points"] > 0
     assert _interpenetration(spec) <= 1e-9
+
+
+class _Occ:
+    def __init__(self, occ):
+        self.occ = occ
 
 
 def test_docs_show_a_drawdown_picture_of_every_pattern_family():

@@ -333,15 +333,22 @@ def test_real_file_imports_checks_and_generates(path):
     assert _geometry_agrees(topo)
     report = check_topology(topo)
     assert report.ok, report.format()
+    # the plateau z profiles keep the nominal elliptical sections of crossing tows apart
+    n_ends, n_picks = topology_drawdown(topo).shape
+    sp = min(arch.cell[0] / n_picks, arch.cell[1] / n_ends) / 3.0
+    sections = check_topology(topo, rules=("sections",), grid_spacing=sp)
+    assert sections.checked["section pairs"] > 0 and not sections.warnings, sections.format()
     try:
         from textile_dsl.generator import generate
     except ImportError:  # pragma: no cover - generator not landed
         pytest.skip("generator not available")
     # coarse grid: three points per thread keeps the 62 x 62 repeat fast
-    n_ends, n_picks = topology_drawdown(topo).shape
-    sp = min(arch.cell[0] / n_picks, arch.cell[1] / n_ends) / 3.0
     spec = generate(topo, spacing=sp, rng=0)
     assert spec.stats.get("order_errors", 0) == 0
+    # deterministic import, clean nominal geometry: the generator has (almost) nothing to correct
+    # in z (0 on every draft at this grid but the two 5 x 6 Fiberworks drafts, 7 of 345 points; the
+    # straight-line profiles used before needed corrections at 6% to 46% of the points)
+    assert spec.stats["zorder_points"] <= 0.03 * spec.stats["occupied_points"]
     assert set(np.unique(spec.occ.tow)) == set(range(topo.n_tows))  # every tow is in the specimen
     assert _interpenetration(spec) <= 1e-9
 

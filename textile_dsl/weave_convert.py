@@ -6,9 +6,11 @@ Import (:func:`draft_to_tex`)
    reduced to its smallest repeat R x C (:func:`smallest_repeat`).
 2. Warps run along x (``direction x``, spaced along y by the warp spacing),
    wefts along y.  The unit cell is ``C * weft spacing`` by ``R * warp spacing``.
-3. Every tow gets a z profile that agrees with the crossing table: z = +a at a
-   crossing where it is on top, -a where it is underneath, linear in between
-   (a float stays flat).  A genus has ONE profile, so warps are grouped by
+3. Every tow gets a z profile that agrees with the crossing table: a plateau
+   at z = +a around a crossing where it is on top, -a where it is underneath,
+   reaching :data:`PLATEAU_FRACTION` spacings either side of the crossing (a
+   float is one plateau), with linear ramps between plateaus; so the nominal
+   elliptical sections of crossing tows never interpenetrate.  A genus has ONE profile, so warps are grouped by
    *column class*: ends whose over/under sequences are cyclic shifts of one
    another share a profile and differ only by their along-tow phase.
 
@@ -59,6 +61,7 @@ __all__ = [
     "DEFAULT_SPACING_MM",
     "SECTION_WIDTH_FRACTION",
     "SECTION_ASPECT",
+    "PLATEAU_FRACTION",
 ]
 
 #: spacing assumed when a draft gives none (mm)
@@ -67,6 +70,8 @@ DEFAULT_SPACING_MM = 1.0
 SECTION_WIDTH_FRACTION = 0.8
 #: aspect ratio (width / height) of the assumed section
 SECTION_ASPECT = 4.0
+#: half-length of the z plateau around a crossing, in spacings of the crossing threads (< 0.5)
+PLATEAU_FRACTION = 0.3
 #: refuse to write more genera per direction than this (the .tex would be unreadable)
 MAX_GENERA_PER_DIRECTION = 64
 
@@ -321,7 +326,8 @@ def drawdown_to_tex(D: np.ndarray, *, name: str = "wif_draft", warp_spacing: flo
         "# Warps run along x (rows of the crossing table), wefts along y (columns).",
         "# ASSUMED tow section (WIF drafts carry none): ellipse, "
         f"warp {how_w} -> {_num(ww)} x {_num(hw)} mm, weft {how_f} -> {_num(wf)} x {_num(hf)} mm.",
-        f"# z profiles: +/-{_num(amp)} mm at every crossing (over/under), linear in between.",
+        f"# z profiles: plateaus at +/-{_num(amp)} mm (over/under) from {PLATEAU_FRACTION:g} thread spacing "
+        "before to as far after each crossing (a float is one plateau), linear ramps between.",
     ]
     for a in assumed:
         lines.append(f"# ASSUMED {a}.")
@@ -347,11 +353,16 @@ def drawdown_to_tex(D: np.ndarray, *, name: str = "wif_draft", warp_spacing: flo
             out.append("    phases [" + ", ".join(_num(s * sp_cross) for s in g.shifts) + "] mm")
         out.append(f"    section area {_num(area)} mm2 aspect {_num(width / height)} angle 0 deg")
         b = np.asarray(g.base)
-        # inside a float the profile is flat: keep only the first and last crossing of each run
-        keep = ~((np.roll(b, 1) == b) & (np.roll(b, -1) == b))
-        if not keep.any():
-            keep[0] = True
-        pts = ", ".join(f"{_num((c + 0.5) * sp_cross)}: {_num(amp * b[c])}" for c in np.flatnonzero(keep))
+        # a plateau at +-a from PLATEAU_FRACTION spacings before the first crossing of each run
+        # (over or under) to as far after its last one (a float is one long plateau); linear between
+        first = np.roll(b, 1) != b
+        last = np.roll(b, -1) != b
+        if not first.any():
+            first[0] = last[-1] = True
+        pos = np.r_[np.flatnonzero(first) + 0.5 - PLATEAU_FRACTION, np.flatnonzero(last) + 0.5 + PLATEAU_FRACTION]
+        val = np.r_[b[first], b[last]]
+        order = np.argsort(pos, kind="stable")
+        pts = ", ".join(f"{_num(q * sp_cross)}: {_num(amp * v)}" for q, v in zip(pos[order], val[order]))
         out.append(f"    profile z [{pts}]")
         out.append("  }")
         return out
