@@ -187,6 +187,16 @@ def test_cli_check_bad_options_exit_2(capsys):
     assert "NXxNY" in err and "no such architecture" in err and "Traceback" not in err
 
 
+def test_cli_check_default_specimen_is_two_by_two_as_its_help_says(capsys):
+    with pytest.raises(SystemExit):
+        main(["check", "--help"])
+    assert "(default 2x2)" in " ".join(capsys.readouterr().out.split())
+    assert main(["check", "plain_weave"]) == 0
+    assert "8 tows in a 8 x 8 mm specimen" in capsys.readouterr().out  # 2 x 2 cells of 4 mm
+    assert main(["check", "plain_weave", "--cells", "1x1"]) == 0
+    assert "4 tows in a 4 x 4 mm specimen" in capsys.readouterr().out
+
+
 def test_cli_check_strict_turns_warnings_into_exit_1(tmp_path, capsys):
     p = tmp_path / "touch.tex"
     p.write_text(PLAIN.format(a=0.06, warp_extra=""))

@@ -25,7 +25,7 @@ def register(subparsers) -> None:
                     "geometry against crossings and the ordering arrays. Exit 0 valid, 1 topology "
                     "violations, 2 syntax/semantic errors.")
     p.add_argument("file", metavar="FILE", help="architecture .tex file or bundled name (e.g. angle_interlock)")
-    add_specimen_size_args(p)
+    add_specimen_size_args(p, default_cells="2x2")
     p.add_argument("--grid-spacing", type=float, default=None, metavar="MM",
                    help="grid of the stacking test (default: 1/8 of the narrowest tow width)")
     p.add_argument("--sections", action="store_true",

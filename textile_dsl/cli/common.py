@@ -48,10 +48,10 @@ def parse_pair(text: str, what: str, integer: bool = False) -> tuple:
     return a, b
 
 
-def add_specimen_size_args(p) -> None:
+def add_specimen_size_args(p, default_cells: str = "1x1") -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--cells", default=None, metavar="NXxNY",
-                   help="specimen size in unit cells (default 1x1)")
+                   help=f"specimen size in unit cells (default {default_cells})")
     g.add_argument("--size", default=None, metavar="LXxLY",
                    help="specimen size in mm, e.g. 100x100")
 
