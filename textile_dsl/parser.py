@@ -13,6 +13,7 @@ from __future__ import annotations
 import difflib
 import functools
 import os
+import re
 from pathlib import Path
 
 from lark import Lark, Token, Tree
@@ -354,6 +355,9 @@ def _syntax_error(exc: UnexpectedInput, text: str, filename: str) -> DSLSyntaxEr
                    and tok.start_pos is not None and t.start_pos < tok.start_pos), None)
         if kw is not None:
             hint = f"the form is {_FORMS[kw.type]}"
+    if prev is None and re.search(r"^\s*\[\s*wif\s*\]", text, re.I | re.M):
+        hint = ("this looks like a WIF weaving draft; convert it to an architecture first: "
+                "textile-dsl import-wif DRAFT.wif -o DRAFT.tex")
     where = f" after {_shown(prev)}" if prev is not None else " at the start of the file"
     msg = f"expected {_describe_expected(expected)}{where}, found {_describe_token(tok)}"
     return DSLSyntaxError(msg, span, hint=hint, source=text)
