@@ -44,3 +44,19 @@ def test_unwritable_output_is_a_clean_error(tmp_path, capsys):
     assert main(["generate", "plain_weave", "--seed", "3", "-o", str(blocker / "s.npz")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error:") and "Traceback" not in err
+
+
+def test_summary_line_reports_the_mesh_tow_volume_fraction(tmp_path, capsys):
+    import re
+
+    from textile_dsl.formats.npz import load_specimen
+    from textile_dsl.mesh import build_mesh
+
+    out = tmp_path / "s.vtu"
+    assert main(["generate", "plain_weave", "--seed", "3", "-o", str(out), "-o", str(tmp_path / "s.npz")]) == 0
+    line = capsys.readouterr().out
+    assert line.count("\n") == 1
+    m = re.search(r"tow volume ([0-9.e+-]+) mm3 = ([0-9.]+) of its box", line)
+    summ = build_mesh(load_specimen(tmp_path / "s.npz")).summary()
+    assert float(m.group(1)) == pytest.approx(summ["tow_volume_mm3"], rel=1e-3)
+    assert float(m.group(2)) == pytest.approx(summ["tow_volume_fraction_of_bounding_box"], abs=1e-3)

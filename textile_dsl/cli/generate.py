@@ -169,12 +169,19 @@ def handler(args) -> int:
     finally:
         if bar is not None:
             bar.close()
+    extra = ""
     for o in outputs:
-        write_specimen(o, spec, **({} if o.lower().endswith(".npz") else export_options))
+        res = write_specimen(o, spec, **({} if o.lower().endswith(".npz") else export_options))
+        if not extra and hasattr(res, "tow_volumes") and hasattr(res, "n_elements"):  # a TowMesh
+            sm = res.summary()
+            extra = (f"; mesh {sm['hexahedra']} hexahedra + {sm['wedges']} wedges, tow volume "
+                     f"{sm['tow_volume_mm3']:.4g} mm3 = {sm['tow_volume_fraction_of_bounding_box']:.3f} of its box")
+        elif not extra and hasattr(res, "volume_fraction"):  # a VoxelImage
+            extra = f"; voxel tow volume fraction {res.volume_fraction():.3f}"
     st = spec.stats
     nx, ny = st["grid"]
     print(f"{arch.name} (seed {spec.seed}): {st['tows']} tows, {st['occupied_points']} occupied points "
           f"({st['records']} records) on {nx}x{ny}, corrections: {st['edge_retreat_rows']} edge-retreat rows, "
-          f"{st['zorder_points']} z-ordering points, {st['smoothing_points_recorrected']} smoothing re-corrections; "
-          f"{time.perf_counter() - t0:.2f} s -> {', '.join(outputs)}")
+          f"{st['zorder_points']} z-ordering points, {st['smoothing_points_recorrected']} smoothing re-corrections"
+          f"{extra}; {time.perf_counter() - t0:.2f} s -> {', '.join(outputs)}")
     return 0

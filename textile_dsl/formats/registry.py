@@ -25,8 +25,12 @@ def supported_suffixes() -> list[str]:
     return sorted(WRITERS)
 
 
-def write_specimen(path: str | os.PathLike, specimen, **options) -> None:
-    """Write ``specimen`` in the format named by ``path``'s suffix."""
+def write_specimen(path: str | os.PathLike, specimen, **options):
+    """Write ``specimen`` in the format named by ``path``'s suffix.
+
+    Returns what the writer returns (the ``TowMesh`` of a mesh writer, the ``VoxelImage`` of a
+    voxel writer, None for ``.npz``).
+    """
     suffix = Path(path).suffix.lower()
     if suffix not in WRITERS:
         raise OptionError(f"cannot write {str(path)!r}: unknown output suffix {suffix or '(none)'!r}; "
@@ -34,7 +38,7 @@ def write_specimen(path: str | os.PathLike, specimen, **options) -> None:
     module, func = WRITERS[suffix]
     writer = getattr(importlib.import_module(module), func)
     try:
-        writer(path, specimen, **options)
+        return writer(path, specimen, **options)
     except TypeError as exc:  # an option the writer does not know: the user's error, not a bug
         if "unexpected keyword argument" not in str(exc):
             raise
