@@ -436,11 +436,28 @@ def test_multilayer_draft_goes_through_the_checker():
     D[0::2, 0::2] = top  # top cloth: odd ends with odd picks
     D[1::2, 1::2] = top  # bottom cloth
     D[0::2, 1::2] = 1  # top ends always over bottom picks
-    report = check_architecture(parse_architecture(drawdown_to_tex(D)), cells=(1, 1))
-    assert report.n_tows == 8 and isinstance(report.ok, bool)
-    # a long float (1/7 twill) too
-    report = check_architecture(parse_architecture(drawdown_to_tex(pattern_table("twill", [1, 7]))), cells=(1, 1))
-    assert report.n_tows == 16
+    from textile_dsl.checker import check_topology
+    from textile_dsl.plots.drawdown import topology_drawdown
+
+    arch = parse_architecture(drawdown_to_tex(D))
+    report = check_architecture(arch, cells=(1, 1))
+    # read as ONE cloth with floats (the importer does not look for layers); as such it is valid
+    assert report.n_tows == 8 and report.ok and not report.errors, report.format()
+    assert np.array_equal(topology_drawdown(arch.compile(cells=(1, 1))), D)
+    # a long float (1/7 twill) too: one plateau under seven picks, checked like any file
+    arch = parse_architecture(drawdown_to_tex(pattern_table("twill", [1, 7])))
+    report = check_architecture(arch, cells=(1, 1))
+    assert report.n_tows == 16 and report.ok, report.format()
+    assert not check_topology(arch.compile(cells=(1, 1)), rules=("sections",)).warnings
+    # and the checker does report a draft whose geometry contradicts its table: negate the warp's
+    # z profile (the first one written)
+    import re
+
+    lines = drawdown_to_tex(pattern_table("twill", [1, 7])).splitlines()
+    k = next(i for i, line in enumerate(lines) if line.strip().startswith("profile z"))
+    lines[k] = re.sub(r": (-?)([0-9.]+)", lambda m: ": " + ("" if m.group(1) else "-") + m.group(2), lines[k])
+    report = check_architecture(parse_architecture("\n".join(lines)), cells=(1, 1))
+    assert not report.ok and any(e.rule == "geometry" for e in report.errors)
 
 
 # ----------------------------------------------------------------------------- command line
