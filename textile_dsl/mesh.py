@@ -46,6 +46,12 @@ element-face sets (Abaqus face numbers S1..S6), one pair per contacting pair of
 tows and kind: for a z-contact the top faces of the lower tow and the bottom
 faces of the upper tow whose corners are all contact points; for an abutment
 the lateral boundary faces of each tow whose two edge ends are abutment points.
+The generator's abutment marker is a zero-length interval of both tows at the
+common point; it is not meshed, so each tow ends in a flat vertical facet one
+grid step short of it and the abutment sets are those two facing facets.  (Keeping
+the marker as one collapsed node instead was evaluated and not adopted: the two
+tows' collapsed nodes lie at different heights, so they still would not meet, and
+the facets would become knife edges; see docs/formats.md.)
 
 Notes
 -----
