@@ -106,14 +106,18 @@ def test_real_file_reads(path):
 @pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
 def test_real_file_drawdown_matches_dtx_to_wif(path):
     """Cross-check against an independent reader (dtx-to-wif's read_wif)."""
+    assert np.array_equal(read_wif(path).drawdown(), _dtx_drawdown(path))
+
+
+def _dtx_drawdown(path) -> np.ndarray:
+    """The drawdown (ends x picks, +1 = end over pick) as dtx-to-wif reads ``path``."""
     dtx = pytest.importorskip("dtx_to_wif")
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         with open(path, encoding="utf-8", errors="replace") as f:
-            pd = dtx.read_wif(f, path.name)
-    ours = read_wif(path).drawdown()
+            pd = dtx.read_wif(f, Path(path).name)
     plan = pd.liftplan or pd.treadling
     ends = max(k for k, v in pd.threading.items() if v - {0})
     picks = max(k for k, v in plan.items() if v - {0})
@@ -126,7 +130,7 @@ def test_real_file_drawdown_matches_dtx_to_wif(path):
                 ref[e - 1, p - 1] = 1
     if not pd.is_rising_shed:
         ref = -ref
-    assert np.array_equal(ours, ref)
+    return ref
 
 
 def test_sinking_shed_inverts_the_same_draft():
@@ -391,6 +395,24 @@ def test_import_of_export_round_trips(args, tmp_path):
     for g1, g2 in zip(arch.genera, arch2.genera):
         assert g2.spacing == pytest.approx(g1.spacing, rel=1e-5)
         assert g2.tows == g1.tows
+
+
+@pytest.mark.parametrize("source", ["plain_weave", "angle_interlock", "twill 2/1 left", "satin 4", "basket 2"])
+def test_exported_wif_reads_the_same_in_dtx_to_wif(source, tmp_path):
+    """Our writer checked by an independent reader: the exported draft weaves the same cloth."""
+    from textile_dsl.cli import main
+
+    if source in ("plain_weave", "angle_interlock"):
+        src = source
+    else:
+        args = {"twill 2/1 left": ("twill", [2, 1], None, "left"), "satin 4": ("satin", [4]),
+                "basket 2": ("basket", [2])}[source]
+        src = tmp_path / "p.tex"
+        src.write_text(drawdown_to_tex(pattern_table(*args), name="p"))
+    out = tmp_path / "x.wif"
+    assert main(["export-wif", str(src), "-o", str(out)]) == 0
+    ours = read_wif(out).drawdown()
+    assert ours.size > 1 and np.array_equal(_dtx_drawdown(out), ours)
 
 
 @pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
