@@ -326,14 +326,17 @@ def drawdown_to_tex(D: np.ndarray, *, name: str = "wif_draft", warp_spacing: flo
         "# Warps run along x (rows of the crossing table), wefts along y (columns).",
         "# ASSUMED tow section (WIF drafts carry none): ellipse, "
         f"warp {how_w} -> {_num(ww)} x {_num(hw)} mm, weft {how_f} -> {_num(wf)} x {_num(hf)} mm.",
-        f"# z profiles: plateaus at +/-{_num(amp)} mm (over/under) from {PLATEAU_FRACTION:g} thread spacing "
+        f"# z profiles: plateaus at +/-{_num(amp)} mm (over/under) from {PLATEAU_FRACTION:g} thread spacings "
         "before to as far after each crossing (a float is one plateau), linear ramps between.",
     ]
     for a in assumed:
         lines.append(f"# ASSUMED {a}.")
     if len(warp_plans) > 1 or len(weft_plans) > 1:
-        lines.append(f"# The ends fall into {len(warp_plans)} warp genus/genera and the picks into "
-                     f"{len(weft_plans)} weft genus/genera: tows of one genus are cyclic shifts of one "
+        def genera(n: int, kind: str) -> str:
+            return f"{n} {kind} genus" if n == 1 else f"{n} {kind} genera"
+
+        lines.append(f"# The ends fall into {genera(len(warp_plans), 'warp')} and the picks into "
+                     f"{genera(len(weft_plans), 'weft')}: tows of one genus are cyclic shifts of one "
                      "over/under sequence on a uniform lattice.")
     lines.append(f"textile {_ident(name)} {{")
     lines.append(f"  cell {_num(C * sx)} mm x {_num(R * sy)} mm")
