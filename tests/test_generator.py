@@ -247,3 +247,25 @@ def test_no_architecture_or_genus_name_in_generator_code():
     code = [ln.split("#")[0] for ln in src.splitlines()]
     hits = [(n, ln) for ln in code for n in names if f'"{n}"' in ln or f"'{n}'" in ln]
     assert not hits
+
+
+def test_edge_retreat_on_bias_tows():
+    """Bias tows widened to overlap their same-genus neighbours: edge retreat acts on sections marched
+    along y (cross axis x, stretched by the obliquity), next to the empty sections of bias tows that
+    leave the specimen; the output has no interpenetration and obeys the overhang rule."""
+    from textile_dsl.model import Profile
+
+    arch = load("triaxial_braid")
+    for g in arch.genera:
+        if abs(np.cos(np.deg2rad(float(g.direction)))) < 0.99:  # the bias genera
+            for v, val in (("aspect", 16.0), ("area", 0.22)):
+                p = g.profiles[v]
+                g.profiles[v] = Profile(variable=v, period=p.period, points=[(0.0, val)])
+    topo = arch.compile(cells=(1, 1))
+    sp = generate(topo, rng=1, keep_trial=True)
+    assert sp.stats["edge_retreat_rows"] > 50 and sp.stats["abutments"] > 50
+    c = _check(topo, sp.occ, len(sp.y))
+    assert c["overlaps"] == 0 and c["same_genus_overlaps"] == 0
+    ab = sp.contacts[sp.contacts[:, 4] == 0]
+    axis = np.asarray(topo.tow_axis)
+    assert np.all(axis[ab[:, 0]] == 1) and np.all(axis[ab[:, 1]] == 1)  # the bias tows abut

@@ -360,3 +360,23 @@ def test_zorder_merges_subsets_that_overlap_after_restacking():
     assert nhi[1] == nlo[0] and nhi[0] == nlo[3] and nhi[3] == nlo[2]
     assert com(nlo, nhi) == pytest.approx(com(lo, hi), abs=1e-14)
     assert info["zorder_rounds"] >= 2
+
+
+def test_edge_retreat_of_a_swallowed_section_keeps_records_and_sections_consistent():
+    """Left tow 0 = columns 8..9 lies inside right tow 1 = columns 2..12 and overlaps it: c* = 6 is left
+    of tow 0's whole section.  Tow 0 keeps one point of its own (no record may be invented outside
+    its old extent), counted as a conflict; records and section table stay consistent."""
+    genus = np.array([0, 0])
+    Orho = np.array([[0, -1], [1, 0]], np.int8)
+    secs = [(0, 0, 8, [(0.0, 0.1)] * 2), (1, 0, 2, [(0.05, 0.15)] * 11),
+            (0, 1, 8, [(0.0, 0.1)] * 2), (1, 1, 2, [(0.3, 0.4)] * 11)]
+    out, abut, info = edge_retreat(_records(secs), genus, Orho)
+    assert info["edge_retreat_conflicts"] >= 1
+    assert len(out.tow) == int(out.sec_count.sum())
+    for k in range(len(out.sec_count)):
+        s0, n = out.sec_start[k], out.sec_count[k]
+        cols = out.j[s0:s0 + n]
+        np.testing.assert_array_equal(cols, out.sec_col0[k] + np.arange(n))
+        assert np.all(out.tow[s0:s0 + n] == out.sec_tow[k]) and np.all(out.i[s0:s0 + n] == out.sec_row[k])
+        if out.sec_tow[k] == 0:
+            assert n == 1 and 8 <= cols[0] <= 9

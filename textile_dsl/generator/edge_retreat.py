@@ -159,10 +159,12 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray):
         cutL = np.zeros(S, bool)
         cutR[L] = True
         cutL[Rr] = True
-        bad = new0 > new1
+        bad = (new0 > new1) & (rec.sec_count > 0)  # empty sections (tow outside the row) stay empty
         if bad.any():
             info["edge_retreat_conflicts"] += int(bad.sum())
-            m = (new0[bad] + new1[bad]) // 2
+            # a section squeezed to nothing (e.g. one lying inside its neighbour's range, c* left of
+            # all of it) keeps the one point of its own extent nearest the middle of the conflict
+            m = np.clip((new0[bad] + new1[bad]) // 2, col0[bad], col1[bad])
             new0[bad] = m
             new1[bad] = m
         changed = cutR | cutL
