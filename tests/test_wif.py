@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from textile_dsl.errors import FormatError
 from textile_dsl.formats.wif import UNITS_MM, draft_from_drawdown, parse_wif, read_wif, wif_text, write_wif
@@ -224,6 +225,17 @@ def test_bad_real_files_name_section_and_line(path, section, line):
     (TWILL.replace("Rising Shed=true", "Rising Shed=maybe"), ["[WEAVING]", "true or false"]),
     (TWILL.replace("[WIF]", "[NOTWIF]"), ["no [WIF] section"]),
     (TWILL.split("[THREADING]")[0] + "[TIEUP]" + TWILL.split("[TIEUP]")[1], ["[THREADING] section is missing"]),
+    # found by fuzzing: nan/inf in an integer field used to escape as ValueError/OverflowError
+    (TWILL.replace("\n2=2,3\n", "\n2=nan,3\n"), ["[TIEUP]", "whole number", "'nan'"]),
+    (TWILL.replace("Shafts=4", "Shafts=inf"), ["[WEAVING]", "whole number", "'inf'"]),
+    # ... and, with no counts in [WEAVING], a huge treadle or shaft number allocated a huge matrix
+    (TWILL.replace("Shafts=4\nTreadles=4\n", "").split("[TREADLING]")[0] + "[TREADLING]"
+     + TWILL.split("[TREADLING]")[1].replace("\n7=3\n", "\n7=21e9\n"),
+     ["[TREADLING]", "treadle 21000000000 exceeds the limit of 4096"]),
+    (TWILL.replace("Shafts=4\nTreadles=4\n", "").replace("\n3=3\n", "\n3=5000\n"),
+     ["[THREADING]", "shaft 5000 exceeds the limit of 4096"]),
+    (TWILL.replace("Shafts=4\nTreadles=4\n", "").replace("[TIEUP]\n", "[TIEUP]\n9999=1\n"),
+     ["[TIEUP]", "entry number 9999 exceeds the limit of 4096"]),
 ])
 def test_bad_text_gives_located_format_error(text, needles):
     with pytest.raises(FormatError) as exc:
@@ -232,6 +244,42 @@ def test_bad_text_gives_located_format_error(text, needles):
     assert msg.startswith("bad.wif:")
     for n in needles:
         assert n in msg, msg
+
+
+_FUZZ_TOKENS = ["", "0", "-1", "99999", "=", ",", ";", "[", "]", "x", " ", "1e9", "nan", "inf", "\x00", "é",
+                "21e9", "Shafts=1e12", "Threads=100000000", "[TIEUP]", "Rising Shed=false"]
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 4), st.integers(0, 10_000), st.integers(0, 10_000),
+                          st.sampled_from(_FUZZ_TOKENS)), min_size=1, max_size=5))
+def test_mutated_wif_text_raises_only_textile_errors(edits):
+    """Delete, duplicate or damage lines of a good draft: reading, converting and compiling the
+    result either works or raises a TextileError (FormatError / DSLError), never anything else."""
+    from textile_dsl.errors import TextileError
+    from textile_dsl.parser import parse_architecture
+
+    lines = TWILL.splitlines()
+    for op, k, pos, tok in edits:
+        k %= len(lines)
+        if op == 0:
+            del lines[k]
+        elif op == 1:
+            lines.insert(k, lines[pos % len(lines)])
+        elif op == 2:
+            p = pos % (len(lines[k]) + 1)
+            lines[k] = lines[k][:p] + tok + lines[k][p + 1:]
+        elif op == 3:
+            lines[k] = lines[k].replace("=", "")
+        elif "=" in lines[k]:  # replace a value
+            lines[k] = lines[k].split("=")[0] + "=" + tok
+        if not lines:
+            lines = [""]
+    try:
+        draft = parse_wif("\n".join(lines).encode("utf-8"), "fuzz.wif")
+        parse_architecture(draft_to_tex(draft)).compile(cells=(1, 1))
+    except TextileError:
+        pass
 
 
 @pytest.mark.parametrize("junk", [

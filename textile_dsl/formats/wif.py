@@ -52,6 +52,7 @@ __all__ = [
     "UNITS_MM",
     "MAX_THREADS",
     "MAX_CELLS",
+    "MAX_SHAFTS",
 ]
 
 #: length units of WIF ``Units=`` in mm (a decipoint is 1/720 inch)
@@ -66,6 +67,8 @@ _UNIT_ALIASES = {
 MAX_THREADS = 20000
 #: refuse drafts with more crossings (ends x picks) than this
 MAX_CELLS = 16_000_000
+#: refuse shaft and treadle numbers (and Shafts=/Treadles= counts) above this
+MAX_SHAFTS = 4096
 _TRUE = {"true", "yes", "on", "1", "y", "t"}
 _FALSE = {"false", "no", "off", "0", "n", "f"}
 
@@ -286,7 +289,7 @@ def _as_int(v: str, source: str, sec: _Section, e: _Entry, what: str) -> int:
         f = float(t)
     except ValueError:
         raise FormatError(f"{_where(source, sec, e)} {what} must be a whole number, not {t!r}") from None
-    if f != int(f):
+    if not np.isfinite(f) or f != int(f):  # nan / inf are not whole numbers (int() would raise)
         raise FormatError(f"{_where(source, sec, e)} {what} must be a whole number, not {t!r}")
     return int(f)
 
@@ -334,12 +337,15 @@ def _indexed(sections, name: str, source: str, notes: list[str], what: str,
         idx = _as_int(key, source, sec, e, "the entry number")
         if idx < 0:
             raise FormatError(f"{_where(source, sec, e)} entry number {idx} is negative")
-        if idx > MAX_THREADS:
-            raise FormatError(f"{_where(source, sec, e)} entry number {idx} exceeds the limit of {MAX_THREADS}")
+        key_limit = MAX_SHAFTS if name == "TIEUP" else MAX_THREADS  # tie-up entries are treadles
+        if idx > key_limit:
+            raise FormatError(f"{_where(source, sec, e)} entry number {idx} exceeds the limit of {key_limit}")
         vals = _int_list(e.value, source, sec, e, what)
         for v in vals:
             if v < 0:
                 raise FormatError(f"{_where(source, sec, e)} {what} {v} is negative")
+            if v > MAX_SHAFTS:
+                raise FormatError(f"{_where(source, sec, e)} {what} {v} exceeds the limit of {MAX_SHAFTS}")
             if maximum is not None and v > maximum:
                 raise FormatError(f"{_where(source, sec, e)} {what} {v} is above the {max_name} count "
                                   f"of {maximum} given in [WEAVING]")
@@ -394,7 +400,7 @@ def _weaving_count(sec, key, source):
     if e is None or not _strip_comment(e.value):
         return None
     n = _as_int(e.value, source, sec, e, key.capitalize())
-    if n < 0 or n > 4096:
+    if n < 0 or n > MAX_SHAFTS:
         raise FormatError(f"{_where(source, sec, e)} {key.capitalize()}={n} is out of range")
     return n
 
