@@ -85,7 +85,9 @@ def test_different_genus_cohabitants_follow_Oz(topo, specimens):
     a, b = point_pairs(o.tow, o.i, o.j, len(sp.y))
     Oz = np.asarray(topo.Oz)
     g = np.asarray(topo.genus)
-    diff = g[o.tow[a]] != g[o.tow[b]]
+    t = o.zhi - o.zlo
+    # pairs with material (zero-length abutment markers are exempt from O^(z))
+    diff = (g[o.tow[a]] != g[o.tow[b]]) & (t[a] > 1e-12) & (t[b] > 1e-12)
     rel = Oz[o.tow[a], o.tow[b]]
     assert np.all(rel[diff] != 0)
     up = diff & (rel == 1)
@@ -265,7 +267,8 @@ def test_edge_retreat_on_bias_tows():
     sp = generate(topo, rng=1, keep_trial=True)
     assert sp.stats["edge_retreat_rows"] > 50 and sp.stats["abutments"] > 50
     c = _check(topo, sp.occ, len(sp.y))
-    assert c["overlaps"] == 0 and c["same_genus_overlaps"] == 0
+    assert c["overlaps"] == 0 and c["same_genus_overlaps"] == 0 and c["order_errors"] == 0
+    assert sp.stats["zorder_unresolved"] == 0 and sp.stats["cycle_unresolved"] == 0
     ab = sp.contacts[sp.contacts[:, 4] == 0]
     axis = np.asarray(topo.tow_axis)
     assert np.all(axis[ab[:, 0]] == 1) and np.all(axis[ab[:, 1]] == 1)  # the bias tows abut

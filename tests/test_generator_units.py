@@ -380,3 +380,32 @@ def test_edge_retreat_of_a_swallowed_section_keeps_records_and_sections_consiste
         assert np.all(out.tow[s0:s0 + n] == out.sec_tow[k]) and np.all(out.i[s0:s0 + n] == out.sec_row[k])
         if out.sec_tow[k] == 0:
             assert n == 1 and 8 <= cols[0] <= 9
+
+
+def test_zero_length_abutment_markers_are_exempt_from_Oz():
+    """A zero-length interval (edge-retreat abutment marker) carries no material: it is neither moved
+    by the z-ordering nor an O^(z) error, nor part of an O^(z) cycle."""
+    from textile_dsl.generator.cycles import _count_cyclic
+    from textile_dsl.generator.verify import check_occupancy
+
+    # tow 0 (genus 0) must be below tow 1 (genus 1); tow 0's interval at the point has zero length
+    Oz = np.array([[0, -1], [1, 0]], np.int8)
+    genus = np.array([0, 1])
+    lo, hi = np.array([0.5, 0.0]), np.array([0.5, 1.0])
+    nlo, nhi, info = zorder(lo, hi, np.arange(2), np.zeros(2, np.int64), Oz, genus)
+    np.testing.assert_array_equal(nlo, lo) and np.testing.assert_array_equal(nhi, hi)
+    assert info["zorder_points"] == 0
+    z = np.zeros(2, np.int32)
+    assert check_occupancy(np.arange(2), z, z, lo, hi, Oz, genus, 1)["order_errors"] == 0
+    # with material it is an error, repaired
+    lo2, hi2 = np.array([0.5, 0.0]), np.array([0.6, 1.0])
+    assert check_occupancy(np.arange(2), z, z, lo2, hi2, Oz, genus, 1)["order_errors"] == 1
+    nlo, nhi, info = zorder(lo2, hi2, np.arange(2), np.zeros(2, np.int64), Oz, genus)
+    assert info["zorder_points"] == 1 and nhi[0] <= nlo[1]
+    # a 3-cycle 0 > 1 > 2 > 0 is a cycle only while all three have material
+    Oz3 = np.array([[0, 1, -1], [-1, 0, 1], [1, -1, 0]], np.int8)
+    secs = [(0, 0, 0, [(0.0, 0.1)]), (1, 0, 0, [(0.2, 0.3)]), (2, 0, 0, [(0.4, 0.5)])]
+    rec = _records(secs)
+    assert _count_cyclic(rec, Oz3, 1) == 1
+    rec.zhi[2] = rec.zlo[2]
+    assert _count_cyclic(rec, Oz3, 1) == 0

@@ -66,7 +66,10 @@ def break_cycles(rec: Records, Oz, ny: int):
         unresolved = 0
         for k, I in size_classes(order, starts, sizes, kmin=3):
             T = rec.tow[I]
-            cyc = _cyclic(Oz[T[:, :, None], T[:, None, :]])
+            O = Oz[T[:, :, None], T[:, None, :]]
+            mat = thick[I] > 1e-12  # zero-length abutment markers carry no material: no rule binds them
+            O = np.where(mat[:, :, None] & mat[:, None, :], O, 0)
+            cyc = _cyclic(O)
             bad = cyc.any(axis=1)
             if not bad.any():
                 continue
@@ -109,4 +112,20 @@ def break_cycles(rec: Records, Oz, ny: int):
         mid = 0.5 * (rec.zlo + rec.zhi)
         half = 0.5 * (rec.zhi - rec.zlo) * f
         rec.zlo, rec.zhi = mid - half, mid + half
+    else:  # out of passes: count the points still cyclic (left to the z-ordering, reported there)
+        info["cycle_unresolved"] = _count_cyclic(rec, Oz, ny)
     return rec, info
+
+
+def _count_cyclic(rec: Records, Oz, ny: int) -> int:
+    """Number of grid points whose positive-length cohabitants have a cyclic O^(z)."""
+    key = rec.i.astype(np.int64) * ny + rec.j
+    order, starts, sizes = group_points(key)
+    thick = rec.zhi - rec.zlo
+    n = 0
+    for k, I in size_classes(order, starts, sizes, kmin=3):
+        T = rec.tow[I]
+        mat = thick[I] > 1e-12
+        O = np.where(mat[:, :, None] & mat[:, None, :], Oz[T[:, :, None], T[:, None, :]], 0)
+        n += int(_cyclic(O).any(axis=1).sum())
+    return n

@@ -42,7 +42,7 @@ def check_occupancy(tow, i, j, zlo, zhi, Oz, genus, ny, tol=1e-9, groups=None) -
     -------
     dict
         ``overlaps``: record pairs at one point overlapping by more than ``tol``;
-        ``order_errors``: different-genus pairs not ordered as O^(z) says;
+        ``order_errors``: different-genus pairs (both of positive length) not ordered as O^(z) says;
         ``same_genus_overlaps``: the overlapping pairs of same-genus tows;
         ``cohabited_pairs``: all record pairs sharing a point.
     """
@@ -51,7 +51,9 @@ def check_occupancy(tow, i, j, zlo, zhi, Oz, genus, ny, tol=1e-9, groups=None) -
     ta, tb = tow[a], tow[b]
     ov = (np.minimum(zhi[a], zhi[b]) - np.maximum(zlo[a], zlo[b])) > tol
     o = Oz[ta, tb]
-    viol = ((o == 1) & (zlo[a] < zhi[b] - tol)) | ((o == -1) & (zlo[b] < zhi[a] - tol))
+    # zero-length intervals (edge-retreat abutment markers) carry no material: exempt from O^(z)
+    mat = ((zhi[a] - zlo[a]) > 1e-12) & ((zhi[b] - zlo[b]) > 1e-12)
+    viol = mat & (((o == 1) & (zlo[a] < zhi[b] - tol)) | ((o == -1) & (zlo[b] < zhi[a] - tol)))
     same = genus[ta] == genus[tb]
     return {
         "overlaps": int(ov.sum()),

@@ -8,7 +8,9 @@ with the number of occupied points, not with tows^2.
 At each point (all steps vectorised over the points of a batch):
 
 1. Error pairs (a, b): intervals overlapping by more than ``TOL`` (any two tows), or
-   O^(z)[a, b] = +1 (a must be above b) while a's bottom is below b's top (Eq. 6).
+   O^(z)[a, b] = +1 (a must be above b) while a's bottom is below b's top (Eq. 6), both
+   intervals of positive length (a zero-length interval, the edge-retreat abutment marker,
+   carries no material and is exempt from O^(z)).
 2. Subsets: the connected components of the error graph, accumulated over iterations
    (a component matrix M, closed transitively by repeated boolean matrix products) —
    step (iv): subsets that come to overlap after re-stacking merge and are redone.
@@ -73,7 +75,8 @@ def pair_errors(lo: np.ndarray, hi: np.ndarray, O: np.ndarray) -> np.ndarray:
     lo_a, lo_b = lo[:, :, None], lo[:, None, :]
     hi_a, hi_b = hi[:, :, None], hi[:, None, :]
     ov = (np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b)) > TOL
-    viol = (O == 1) & (lo_a < hi_b - TOL)
+    mat = (hi - lo) > TOL  # zero-length intervals (abutment markers) carry no material: no O^(z) error
+    viol = (O == 1) & (lo_a < hi_b - TOL) & mat[:, :, None] & mat[:, None, :]
     E = ov | viol | viol.transpose(0, 2, 1)
     k = lo.shape[1]
     E[:, np.arange(k), np.arange(k)] = False
@@ -145,7 +148,8 @@ def _two(zlo, zhi, tow, I, Oz, genus, info):
     la, ha, lb, hb = zlo[a], zhi[a], zlo[b], zhi[b]
     o = Oz[tow[a], tow[b]]
     ov = (np.minimum(ha, hb) - np.maximum(la, lb)) > TOL
-    err = ov | ((o == 1) & (la < hb - TOL)) | ((o == -1) & (lb < ha - TOL))
+    mat = ((ha - la) > TOL) & ((hb - lb) > TOL)  # zero-length markers: no O^(z) error
+    err = ov | (mat & (((o == 1) & (la < hb - TOL)) | ((o == -1) & (lb < ha - TOL))))
     if not err.any():
         return
     a, b, o = a[err], b[err], o[err]
