@@ -333,7 +333,7 @@ def test_cli_topology_npz_has_the_issue_keys_and_dtypes(tmp_path):
 # property test: any two directions, any offsets and sizes
 
 
-from hypothesis import given, settings, strategies as st  # noqa: E402
+from hypothesis import example, given, settings, strategies as st  # noqa: E402
 
 from textile_dsl.model import Architecture, Genus, Profile  # noqa: E402
 
@@ -344,6 +344,7 @@ def _genus(name, angle, spacing, offset):
 
 
 @settings(max_examples=40, deadline=None)
+@example(a1=0.0, a2=0.001953125, s1=0.75, s2=0.75, o1=0.0, o2=0.0, Lx=1.0, Ly=1.0)  # nearly parallel
 @given(a1=st.floats(-89.9, 90.0), a2=st.floats(-89.9, 90.0), s1=st.floats(0.7, 3.0), s2=st.floats(0.7, 3.0),
        o1=st.floats(-5, 5), o2=st.floats(-5, 5), Lx=st.floats(1.0, 12.0), Ly=st.floats(1.0, 12.0))
 def test_enumeration_and_crossings_any_directions(a1, a2, s1, s2, o1, o2, Lx, Ly):
@@ -375,11 +376,13 @@ def test_enumeration_and_crossings_any_directions(a1, a2, s1, s2, o1, o2, Lx, Ly
                 if -tol <= p[0] <= Lx + tol and -tol <= p[1] <= Ly + tol:
                     expect.add((int(m), int(n)))
     got = {tuple(map(int, c)) for c in t.crossings}
-    # points within rounding of the boundary may go either way
+    # points within rounding of the boundary may go either way; the compiler's tolerance is in rho
+    # (1e-9 relative), which along a tow is amplified by 1 / sin(angle between the genera)
+    sin = abs(genus_frame(a1).d @ genus_frame(a2).n)
     for pair in expect ^ got:
         m, n = pair
         p = np.linalg.solve([t.tow_normal[m], t.tow_normal[n]], [t.tow_offset[m], t.tow_offset[n]])
-        assert min(abs(p[0]), abs(p[0] - Lx), abs(p[1]), abs(p[1] - Ly)) < 1e-6
+        assert min(abs(p[0]), abs(p[0] - Lx), abs(p[1]), abs(p[1] - Ly)) < 1e-6 + 1e-7 / sin
     np.testing.assert_array_equal(t.Oz, -t.Oz.T)
     for m, n in t.crossings:
         assert t.Oz[m, n] == arch.crossings[0].relation(t.tow_index[m], t.tow_index[n])
