@@ -335,8 +335,9 @@ def test_examples_in_language_doc_parse():
         assert parse_architecture(src, filename="language.md").genera
 
 
-def test_readme_and_language_doc_quote_the_bundled_files_verbatim():
-    """The README's example and docs/language.md's worked examples are the shipped files."""
+def test_readme_and_language_doc_quote_the_bundled_files():
+    """docs/language.md quotes the shipped files verbatim; the README's 20-line example is the
+    bundled plain weave, condensed: it compiles to the same model."""
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
@@ -345,7 +346,13 @@ def test_readme_and_language_doc_quote_the_bundled_files_verbatim():
     quoted = {name: re.findall(r"^```[a-z]*\n(.*?)\n```$", (root / name).read_text(), re.S | re.M)
               for name in ("README.md", "docs/language.md")}
     arch_dir = resource_dir("architectures")
-    assert (arch_dir / "plain_weave.tex").read_text().rstrip("\n") in quoted["README.md"]
+    readme_sources = [b for b in quoted["README.md"] if b.lstrip("# \n").count("textile ") and "{" in b]
+    assert len(readme_sources) == 1
+    assert len(readme_sources[0].splitlines()) <= 20
+    short = parse_architecture(readme_sources[0], filename="README.md")
+    full = parse_architecture("plain_weave")
+    assert short.model_dump(exclude={"crossings"}) == full.model_dump(exclude={"crossings"})
+    assert [r.table for r in short.crossings] == [r.table for r in full.crossings]
     for name in ("plain_weave", "triaxial_braid", "angle_interlock"):
         assert (arch_dir / f"{name}.tex").read_text().rstrip("\n") in quoted["docs/language.md"], name
 
