@@ -26,7 +26,7 @@ import numpy as np
 from textile_dsl.api import load
 from textile_dsl.calibration import before_after_table, calibrate
 from textile_dsl.ensemble import PROCEDURES, run_ensemble
-from textile_dsl.report import (curves_markdown, acceptance, figure_curves, figure_histograms, figure_narrowing,
+from textile_dsl.report import (curves_markdown, acceptance, comparison_rows, figure_curves, figure_histograms, figure_narrowing,
                                 markdown_table, size_study)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -226,11 +226,16 @@ def main():
     pze = [PAPER_TABLE4["markov"][(r["genus"], r["variable"])][1] / PAPER_TARGET[(r["genus"], r["variable"])][1] - 1
            for r in mk]
     md.append("## Reading the results\n")
+    worst_sig = min(mk, key=lambda r: r["sigma_err"])
+    trows = comparison_rows(uncal["markov"][2], arch, ("xi", "z"))
+    trial_sig = next(r["sigma_err"] for r in trows
+                     if (r["genus"], r["variable"]) == (worst_sig["genus"], worst_sig["variable"]))
     md.append(f"* **Against the paper.** Uncalibrated (Markov), our output σ is {min(se):+.0%} to {max(se):+.0%} "
               f"and ζ {min(ze):+.0%} to {max(ze):+.0%} off target; the paper's Table 4 was {min(pse):+.0%} to "
-              f"{max(pse):+.0%} on σ and {min(pze):+.0%} to {max(pze):+.0%} on ζ.  The largest loss is σ_z of the "
-              "warp: the z-ordering re-stacks interpenetrating tows about their common centre of mass, which "
-              "pulls the warp's z deviations back (compare the trial-tow σ_z in `report.md` of an `ensemble` run).\n")
+              f"{max(pse):+.0%} on σ and {min(pze):+.0%} to {max(pze):+.0%} on ζ.  The largest σ loss is "
+              f"{worst_sig['genus']}.{worst_sig['variable']} ({worst_sig['sigma_err']:+.1%}; its trial tows, before "
+              f"the corrections, read {trial_sig:+.1%}): the z-ordering re-stacks interpenetrating tows about their "
+              "common centre of mass, which pulls z deviations back.\n")
     colm = uncal["markov"][1]
     ratios = []
     for r in mk:
@@ -244,13 +249,20 @@ def main():
               "(Fig. 13 panels [4], [5] and our `hist_markov.png`), so its mean is long by about the paper's "
               "Table 4 excess.  We pool the lag sums of all specimens before fitting, which removes that bias "
               "(docs/method.md).  This is our reading, not a statement of the paper.\n")
-    md.append("* **Systematic curves, uncalibrated.** Two different things exceed 2 % of the thickness.  The warp z "
-              "curve is really shifted by the corrections (column *max abs(final − trial)*, where the sampling "
-              "noise cancels because trial and final tows share the random numbers): ~4 % of the 0.13 mm warp "
-              "thickness, ~5 µm, near the crossovers.  The weft ξ curves are not shifted at all (final − trial = 0, "
-              "noise-corrected RMS ≈ 0): their excess is the sampling noise of a 200-specimen curve (max SE 1.5-1.8 % "
-              "of the thickness at every one of 60 points), which shrinks as 1/√n (section 3, and the 1000-specimen "
-              "check of section 2).  `calibrate --curves` removes the real shift.\n")
+    cur = uncal["markov"][3]["curves"]
+    big = max(cur, key=lambda r: r["max_vs_trial"] or 0.0)
+    fails = [r for r in cur if not r["ok"]]
+    desc = "; ".join(f"{r['genus']}.{r['variable']}: {r['relative_to_thickness']:.1%} of t, of which the "
+                     f"corrections' shift (final − trial) is {r['max_vs_trial'] / r['thickness']:.1%} and the "
+                     f"curve's own sampling error up to {r['max_se'] / r['thickness']:.1%} per point"
+                     for r in fails) or "none"
+    md.append("* **Systematic curves, uncalibrated.** The corrections shift the systematic curves by at most "
+              f"{big['max_vs_trial'] / big['thickness']:.1%} of the tow thickness ({big['genus']}.{big['variable']}; "
+              "column *max abs(final − trial)*, in which the sampling noise cancels because trial and final tows "
+              f"share their random numbers).  Curves over 2 % with {a.n} specimens: {desc}.  A curve whose "
+              "final − trial shift is small but whose max abs(out − in) exceeds 2 % is limited by the sampling "
+              "noise of the curve (max over 60 or 120 points of a mean of 800 sections), which shrinks as 1/√n "
+              "(section 3, and the 1000-specimen check of section 2); `calibrate --curves` removes a real shift.\n")
     md.append("* **ζ on fresh seeds.** The jackknife standard error of ζ in a 200-specimen one-cell ensemble is "
               "3-10 % (wefts are 6 mm long, 1-1.7 ζ), so a ±10 % check of a perfectly calibrated generator on 200 "
               "fresh specimens fails for one parameter or another by chance; with 1000 specimens (SE 1.4-6 %) the "
