@@ -234,8 +234,12 @@ def main():
               f"and ζ {min(ze):+.0%} to {max(ze):+.0%} off target; the paper's Table 4 was {min(pse):+.0%} to "
               f"{max(pse):+.0%} on σ and {min(pze):+.0%} to {max(pze):+.0%} on ζ.  The largest σ loss is "
               f"{worst_sig['genus']}.{worst_sig['variable']} ({worst_sig['sigma_err']:+.1%}; its trial tows, before "
-              f"the corrections, read {trial_sig:+.1%}): the z-ordering re-stacks interpenetrating tows about their "
-              "common centre of mass, which pulls z deviations back.\n")
+              f"the corrections, read {trial_sig:+.1%})"
+              + (": the corrections take the difference -- the z-ordering re-stacks interpenetrating tows about "
+                 "their common centre of mass, which pulls z deviations back.\n"
+                 if worst_sig["sigma_err"] - trial_sig < -0.02 else
+                 ": the corrections change it little; the rest is sampling and the measurement of the "
+                 "discretised sections.\n"))
     colm = uncal["markov"][1]
     ratios = []
     for r in mk:
