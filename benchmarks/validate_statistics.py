@@ -273,9 +273,17 @@ def main():
               "calibrated inputs meet every tolerance.\n")
 
     total = time.perf_counter() - t_all
+    try:
+        import subprocess
+
+        rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, timeout=10).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        rev = "unknown"
     head = ["# Validation: statistics of virtual specimens (issue 5, section 6)\n",
             "Produced by\n\n    .venv/bin/python benchmarks/validate_statistics.py\n",
-            f"(python {platform.python_version()}, {a.workers} worker processes, {total:.0f} s in total; "
+            f"(repository at {rev}, python {platform.python_version()}, {a.workers} worker processes, "
+            f"{total:.0f} s in total; "
             f"command line `{' '.join(sys.argv)}`).  Estimators: see `docs/method.md`, "
             "\"Statistics of specimens\".\n",
             "## Summary\n", "| criterion | met | worst case |", "|---|---|---|"]
