@@ -60,3 +60,12 @@ def test_summary_line_reports_the_mesh_tow_volume_fraction(tmp_path, capsys):
     summ = build_mesh(load_specimen(tmp_path / "s.npz")).summary()
     assert float(m.group(1)) == pytest.approx(summ["tow_volume_mm3"], rel=1e-3)
     assert float(m.group(2)) == pytest.approx(summ["tow_volume_fraction_of_bounding_box"], abs=1e-3)
+
+
+def test_non_numeric_voxel_option_is_a_clean_error(tmp_path, capsys):
+    for opt, suffix in (("nz=abc", "vti"), ("dz=abc", "npy")):
+        out = tmp_path / f"s.{suffix}"
+        assert main(["generate", "plain_weave", "--seed", "3", "-o", str(out), "-O", opt]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error:") and opt.split("=")[0] in err and "Traceback" not in err
+        assert not out.exists()

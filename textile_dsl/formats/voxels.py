@@ -169,8 +169,8 @@ def voxelize(specimen, nx: int | None = None, ny: int | None = None, nz: int | N
                min(0.0, float(gy[0])), max(float(size[1]), float(gy[-1])))
     else:
         box = (float(gx[0]), float(gx[-1]), float(gy[0]), float(gy[-1]))
-    nx = len(gx) if nx is None else int(nx)
-    ny = len(gy) if ny is None else int(ny)
+    nx = len(gx) if nx is None else _number("nx", nx, int)
+    ny = len(gy) if ny is None else _number("ny", ny, int)
     if zrange is None:
         if len(occ) == 0:
             raise FormatError("the specimen has no tows to voxelise")
@@ -179,12 +179,12 @@ def voxelize(specimen, nx: int | None = None, ny: int | None = None, nz: int | N
     if not z1 > z0:
         raise OptionError(f"empty z range {zrange}")
     if nz is None:
-        dzv = min(float(gx[1] - gx[0]), (z1 - z0) / 20.0) if dz is None else float(dz)
+        dzv = min(float(gx[1] - gx[0]), (z1 - z0) / 20.0) if dz is None else _number("dz", dz, float)
         if dzv <= 0:
             raise OptionError(f"dz must be positive, not {dz}")
         nz = max(1, int(np.ceil((z1 - z0) / dzv - 1e-9)))
         z1 = z0 + nz * dzv
-    nz = int(nz)
+    nz = _number("nz", nz, int)
     if nx < 1 or ny < 1 or nz < 1:
         raise OptionError(f"voxel counts must be positive, not {nx} x {ny} x {nz}")
     total = nx * ny * nz
@@ -277,6 +277,15 @@ def voxelize(specimen, nx: int | None = None, ny: int | None = None, nz: int | N
     return VoxelImage(labels=labels, genus=gen, origin=np.array([x0, y0, z0]), spacing=np.array([sx, sy, sz]),
                       tow_names=mesh.tow_names, genus_names=mesh.genus_names, label_genus=label_genus,
                       fibre=None if fib is None else fib.reshape(nx, ny, nz, 3), conflicts=conflicts)
+
+
+def _number(name: str, value, kind):
+    """``kind(value)`` for a voxel option, an ``OptionError`` (not a traceback) if it is not a number."""
+    try:
+        return kind(value)
+    except (TypeError, ValueError):
+        what = "a whole number" if kind is int else "a number"
+        raise OptionError(f"{name} must be {what}, not {value!r}") from None
 
 
 def _image_of(specimen, options: dict) -> VoxelImage:
