@@ -79,8 +79,9 @@ def register(subparsers) -> None:
     p.add_argument("-o", "--output", action="append", default=None, metavar="PATH",
                    help="output file; format from the suffix (.npz .vtu .msh .inp .vti .npy); repeatable")
     p.add_argument("-O", "--export-option", action="append", default=None, metavar="KEY=VALUE",
-                   help="option for the mesh/voxel writers, e.g. hex_type=C3D8R, smooth_edges=true, nz=40; "
-                        "repeatable (see docs/formats.md)")
+                   help="option for the mesh/voxel writers, e.g. hex_type=C3D8R (.inp), smooth_edges=true "
+                        "(meshes), nz=40 (voxels); each option goes to every non-.npz output, and a writer "
+                        "that does not know it is an error; repeatable (see docs/formats.md)")
     p.set_defaults(func=handler)
 
 
