@@ -28,7 +28,8 @@ def register(subparsers) -> None:
                    help="calibrated file (default: FILE_calibrated.tex in the current directory)")
     p.add_argument("--table", metavar="TABLE.md", default=None,
                    help="before/after table (default: OUT with suffix .md)")
-    p.add_argument("--procedure", default="markov", choices=["markov", "smoothed", "cross-correlated"])
+    p.add_argument("--procedure", default="markov", choices=["markov", "smoothed", "cross-correlated"],
+                   help="generator procedure (default markov)")
     p.add_argument("--variables", default="xi,z",
                    help="comma-separated variables to calibrate (default xi,z; 'all' = every stochastic one)")
     p.add_argument("--tol-sigma", type=float, default=0.02, help="relative tolerance on sigma (default 0.02)")

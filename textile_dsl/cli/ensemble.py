@@ -75,7 +75,7 @@ def register(subparsers) -> None:
                    help="generator procedure(s) (default markov)")
     p.add_argument("--size-study", metavar="NXxNY,...", default=None,
                    help="also measure the RMSD spread for these specimen sizes (W^-1/2 narrowing)")
-    p.add_argument("--size-study-n", type=int, default=50, help="specimens per size in the size study")
+    p.add_argument("--size-study-n", type=int, default=50, help="specimens per size in the size study (default 50)")
     p.set_defaults(func=run)
 
 

@@ -63,7 +63,8 @@ def add_input_args(p, trial: bool = True) -> None:
     g.add_argument("--grid", metavar="NXxNY", default=None, help="grid points (default: 0.1 mm spacing)")
     g.add_argument("--spacing", metavar="MM", type=float, default=None, help="grid spacing in mm")
     p.add_argument("--seed", type=int, default=0, help="random seed when generating (default 0)")
-    p.add_argument("--procedure", choices=("markov", "smoothed", "cross-correlated"), default="markov")
+    p.add_argument("--procedure", choices=("markov", "smoothed", "cross-correlated"), default="markov",
+                   help="how trial deviations are made when generating (default markov)")
     p.add_argument("-o", "--output", metavar="PNG", default=None, help="picture to write (.png)")
 
 

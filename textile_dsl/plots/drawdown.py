@@ -106,6 +106,6 @@ def register(plot_subparsers) -> None:
                     "over the weft (grey: no crossing).")
     p.add_argument("file", help="a .wif draft, a .tex file or a bundled architecture name")
     p.add_argument("-o", "--output", help="PNG to write (default: FILE_drawdown.png)")
-    p.add_argument("--repeats", default="1x1", metavar="NExNP", help="repeats drawn across ends x picks")
+    p.add_argument("--repeats", default="1x1", metavar="NExNP", help="repeats drawn across ends x picks (default 1x1)")
     p.add_argument("--title", default=None, help="title above the picture (default: the name)")
     p.set_defaults(func=_handler)

@@ -207,7 +207,7 @@ def _handler(args) -> int:
     for vals, coords, name in ((x, spec.x, "--x"), (y, spec.y, "--y")):
         for v in vals or []:
             if not (coords[0] - 1e-9 <= v <= coords[-1] + 1e-9):
-                raise OptionError(f"{name} {v} mm is outside the specimen grid [{coords[0]:.3g}, {coords[-1]:.3g}]")
+                raise OptionError(f"{name} {v} mm is outside the specimen grid [{coords[0]:g}, {coords[-1]:g}]")
     out = save_figure(sections_figure(spec, x=x, y=y), output_path(args, "sections"))
     print(f"wrote {out}")
     return 0

@@ -168,10 +168,10 @@ def register(plot_subparsers) -> None:
         description="A picture of a whole specimen: top view (default) or 3D view of the tows, coloured "
                     "by genus.")
     add_input_args(p, trial=False)
-    p.add_argument("--view", choices=("top", "3d"), default="top")
+    p.add_argument("--view", choices=("top", "3d"), default="top", help="top view (default) or 3D view")
     p.add_argument("--genus", action="append", default=None, metavar="NAME",
                    help="show only this genus (repeatable), e.g. --genus warp")
-    p.add_argument("--zscale", type=float, default=None, help="vertical exaggeration of the 3D view")
+    p.add_argument("--zscale", type=float, default=None, help="vertical exaggeration of the 3D view (default: the z range drawn at 1/5 of the shorter side)")
     p.set_defaults(func=_handler)
 
 
