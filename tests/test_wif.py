@@ -576,7 +576,7 @@ def test_oversized_draft_is_refused_before_the_drawdown_is_built():
         parse_wif(text, "big.wif")
 
 
-def test_cli_plot_drawdown_of_wif_and_tex(tmp_path):
+def test_cli_plot_drawdown_of_wif_and_tex(tmp_path, capsys):
     from textile_dsl.cli import main
 
     tex = tmp_path / "s.tex"
@@ -585,4 +585,5 @@ def test_cli_plot_drawdown_of_wif_and_tex(tmp_path):
         out = tmp_path / (src.stem + ".png")
         assert main(["plot", "drawdown", str(src), "-o", str(out), "--repeats", "2x2"]) == 0
         assert out.read_bytes()[:4] == b"\x89PNG"
+        assert capsys.readouterr().out.strip() == f"wrote {out}"  # like the other plot kinds
     assert main(["plot", "drawdown", str(tex), "-o", str(tmp_path / "x.jpg")]) == 2

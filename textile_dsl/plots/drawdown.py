@@ -95,6 +95,7 @@ def _handler(args) -> int:
     reps = parse_pair(args.repeats, "--repeats", integer=True)
     table, title = drawdown_of(args.file)
     save_drawdown_png(table, out, title=args.title if args.title is not None else title, repeats=reps)
+    print(f"wrote {out}")
     return 0
 
 
