@@ -258,3 +258,9 @@ def test_geometry_verdict_matches_closed_form(a):
         assert all(w.data["gap"] == pytest.approx(-overlap, abs=1e-9) for w in rep.warnings)
     else:
         assert rep.ok and not rep.warnings
+
+
+def test_cli_misspelt_bundled_name_gets_a_did_you_mean(capsys):
+    assert main(["check", "plain_wave"]) == 2
+    err = capsys.readouterr().err
+    assert "did you mean 'plain_weave'?" in err and "Traceback" not in err

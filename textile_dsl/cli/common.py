@@ -26,8 +26,13 @@ def resolve_architecture(arg: str) -> Path:
         bundled = resource_dir("architectures") / f"{p.stem}.tex"
         if bundled.is_file():
             return bundled
-    names = ", ".join(bundled_architectures())
-    raise OptionError(f"no such architecture file: {arg!r} (bundled architectures: {names})")
+    import difflib
+
+    bundled_names = bundled_architectures()
+    names = ", ".join(bundled_names)
+    close = difflib.get_close_matches(p.stem, bundled_names, n=1)
+    guess = f"did you mean '{close[0]}'? " if close else ""
+    raise OptionError(f"no such architecture file: {arg!r} ({guess}bundled architectures: {names})")
 
 
 _PAIR = re.compile(r"^\s*([0-9]*\.?[0-9]+)\s*[xX\u00d7]\s*([0-9]*\.?[0-9]+)\s*$")
