@@ -69,3 +69,11 @@ def test_non_numeric_voxel_option_is_a_clean_error(tmp_path, capsys):
         err = capsys.readouterr().err
         assert err.startswith("error:") and opt.split("=")[0] in err and "Traceback" not in err
         assert not out.exists()
+
+
+def test_smooth_edges_must_be_a_boolean(tmp_path, capsys):
+    out = tmp_path / "s.vtu"
+    assert main(["generate", "plain_weave", "--seed", "3", "-o", str(out), "-O", "smooth_edges=maybe"]) == 2
+    err = capsys.readouterr().err
+    assert "smooth_edges must be true or false" in err and not out.exists()
+    assert main(["generate", "plain_weave", "--seed", "3", "-o", str(out), "-O", "smooth_edges=yes"]) == 0

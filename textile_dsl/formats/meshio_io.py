@@ -31,6 +31,9 @@ def mesh_of(specimen, options: dict) -> TowMesh:
     Mesh options (``min_thickness``, ``smooth_edges``, ...) are taken out of ``options``.
     """
     mopts = {k: options.pop(k) for k in list(options) if k in _MESH_OPTIONS}
+    if "smooth_edges" in mopts and not isinstance(mopts["smooth_edges"], (bool, np.bool_)):
+        # -O smooth_edges=maybe arrives as the string 'maybe', which would be silently true
+        raise OptionError(f"smooth_edges must be true or false, not {mopts['smooth_edges']!r}")
     if isinstance(specimen, TowMesh):
         return specimen
     return build_mesh(specimen, **mopts)
