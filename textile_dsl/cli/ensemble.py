@@ -117,7 +117,8 @@ def run(args) -> int:
     write_report(out, arch, runs, study=study, meta=meta)
     for proc, run_ in runs.items():
         res = run_["result"]
-        print(f"{proc}: {res.n} specimens ({res.grid[0]}x{res.grid[1]}) in {res.elapsed:.1f} s; "
+        took = f"{res.elapsed:.1f}" if res.elapsed >= 1 else f"{res.elapsed:.2g}"  # not "0.0 s" for small runs
+        print(f"{proc}: {res.n} specimens ({res.grid[0]}x{res.grid[1]}) in {took} s; "
               f"report in {out / 'report.md'}")
         from ..report import comparison_rows
 
