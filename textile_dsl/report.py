@@ -390,8 +390,9 @@ def write_report(out_dir, arch, runs: dict, study: dict | None = None, meta: dic
             "collation": col.to_dict(),
         }
         md.append(f"## Procedure `{proc}`\n")
+        took = f"{res.elapsed:.1f}" if res.elapsed >= 1 else f"{res.elapsed:.2g}"  # not "0.0 s" for small runs
         md.append(f"{res.n} specimens, grid {res.grid[0]}x{res.grid[1]}, seed {res.seed}, "
-                  f"{res.elapsed:.1f} s on {res.workers} {res.executor} worker(s).\n")
+                  f"{took} s on {res.workers} {res.executor} worker(s).\n")
         md.append(markdown_table(rows, "Target vs output (relative error ± jackknife standard error)"))
         if trows is not None:
             md.append("\n" + markdown_table(trows, "Trial tows (before corrections) vs target"))
