@@ -86,7 +86,8 @@ def run(args) -> int:
     hist = ["| iteration | max error / tolerance |", "|---|---|"]
     hist += [f"| {h['iteration']} | {h['max_error']:.2f} |" for h in res.history]
     body = (f"# Calibration of {arch.name}\n\n{res.message}\n\n"
-            f"Options: `{ {k: v for k, v in vars(args).items() if k != 'func'} }`\n\n" + before_after_table(res)
+            "Options:\n\n" + "\n".join(f"- {k}: `{v}`" for k, v in vars(args).items() if k not in ("func", "command"))
+            + "\n\n" + before_after_table(res)
             + "\n" + "\n".join(hist) + "\n")
     with atomic_path(table) as tmp:
         tmp.write_text(body)
