@@ -24,7 +24,7 @@ def add_run_args(p) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--grid", metavar="NXxNY", help="grid points of each specimen (default: 0.1 mm spacing)")
     g.add_argument("--spacing", type=float, metavar="MM", help="grid spacing in mm")
-    p.add_argument("--seed", type=int, default=0, help="root seed (SeedSequence(seed).spawn(n))")
+    p.add_argument("--seed", type=int, default=0, help="root seed (SeedSequence(seed).spawn(n); default 0)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="run on a Dask distributed cluster instead of local processes")
