@@ -264,3 +264,13 @@ def test_cli_misspelt_bundled_name_gets_a_did_you_mean(capsys):
     assert main(["check", "plain_wave"]) == 2
     err = capsys.readouterr().err
     assert "did you mean 'plain_weave'?" in err and "Traceback" not in err
+
+
+def test_generate_notes_ordering_cycles(tmp_path, capsys):
+    from pathlib import Path
+
+    bad = Path(__file__).parent / "data" / "invalid" / "braid_cycle.tex"
+    assert main(["generate", str(bad), "--seed", "1", "-o", str(tmp_path / "s.npz")]) == 0
+    assert "formed a cycle" in capsys.readouterr().err
+    assert main(["generate", "triaxial_braid", "--seed", "1", "-o", str(tmp_path / "t.npz")]) == 0
+    assert "cycle" not in capsys.readouterr().err

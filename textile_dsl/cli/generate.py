@@ -185,4 +185,8 @@ def handler(args) -> int:
           f"({st['records']} records) on {nx}x{ny}, corrections: {st['edge_retreat_rows']} edge-retreat rows, "
           f"{st['zorder_points']} z-ordering points, {st['smoothing_points_recorrected']} smoothing re-corrections"
           f"{extra}; {time.perf_counter() - t0:.2f} s -> {', '.join(outputs)}")
+    if st.get("cycle_points", 0):  # broken by the generator (step 4a); many of them mean a bad file
+        print(f"note: the O^(z) orderings formed a cycle at {st['cycle_points']} grid point(s), broken by the "
+              f"generator (docs/method.md, step 4a); a few come from edge slivers, many mean that the "
+              f"file's crossing rules are cyclic: 'textile-dsl check {args.file}' tests them", file=sys.stderr)
     return 0
