@@ -133,3 +133,14 @@ def test_semantic_errors_reported_in_source_order():
     lines = [(e.span.line, e.span.column) for e in info.value.errors]
     assert lines == sorted(lines)
     assert info.value.format().endswith(f"{len(lines)} error(s)")
+
+
+def test_npz_given_as_architecture_is_named_as_such(tmp_path):
+    import numpy as np
+
+    npz = tmp_path / "specimen.npz"
+    np.savez_compressed(npz, x=np.zeros(3))
+    with pytest.raises(DSLError) as info:
+        parse_architecture(npz)
+    assert "zip archive" in info.value.message and "UTF-8" not in info.value.message
+    assert "architecture_source" in info.value.hint

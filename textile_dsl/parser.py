@@ -150,6 +150,10 @@ def read_source(path_or_text, filename: str | None = None) -> tuple[str, str]:
 
 
 def _decode(data: bytes, name: str) -> str:
+    if data.startswith(b"PK\x03\x04"):  # a zip archive: specimen.npz / topology.npz given as the .tex file
+        raise DSLError(f"{name} is a zip archive (a specimen.npz or topology.npz?), not a .tex architecture file",
+                       hint="give the .tex file or a bundled name; an .npz embeds its source as "
+                            "'architecture_source', and the plot commands accept a specimen.npz")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
