@@ -1,5 +1,7 @@
 """``generate -O KEY=VALUE`` reaches the mesh/voxel writers; unknown options are user errors."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -77,3 +79,20 @@ def test_smooth_edges_must_be_a_boolean(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "smooth_edges must be true or false" in err and not out.exists()
     assert main(["generate", "plain_weave", "--seed", "3", "-o", str(out), "-O", "smooth_edges=yes"]) == 0
+
+
+def test_options_are_routed_to_the_writers_that_know_them(tmp_path):
+    inp, vtu, vti = tmp_path / "s.inp", tmp_path / "s.vtu", tmp_path / "s.vti"
+    assert main(["generate", "plain_weave", "--seed", "3", "-o", str(inp), "-o", str(vtu), "-o", str(vti),
+                 "-O", "hex_type=C3D8R", "-O", "nz=9", "-O", "smooth_edges=true"]) == 0
+    assert "*Element, type=C3D8R" in inp.read_text()
+    assert vtu.stat().st_size > 0
+    assert re.search(rb'WholeExtent="0 \d+ 0 \d+ 0 9"', vti.read_bytes())  # nz = 9 reached the voxel writer
+
+
+def test_an_option_no_output_knows_fails_before_writing_anything(tmp_path, capsys):
+    inp, vtu = tmp_path / "s.inp", tmp_path / "s.vtu"
+    assert main(["generate", "plain_weave", "--seed", "3", "-o", str(inp), "-o", str(vtu),
+                 "-O", "nz=9"]) == 2  # nz is a voxel option: neither .inp nor .vtu takes it
+    assert "nz" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())

@@ -123,7 +123,7 @@ def _spacing(text):
 
 def handler(args) -> int:
     from ..api import load
-    from ..formats.registry import write_specimen, supported_suffixes
+    from ..formats.registry import route_options, supported_suffixes, write_specimen
     from ..generator import generate
 
     outputs = args.output or []
@@ -136,6 +136,7 @@ def handler(args) -> int:
         if Path(o).suffix.lower() not in supported_suffixes():
             raise OptionError(f"cannot write {o!r}: unknown output suffix; use one of "
                               f"{', '.join(supported_suffixes())}")
+    per_output = route_options(outputs, export_options)  # each writer gets the options it knows
     if args.seed is not None and args.seed < 0:
         raise OptionError(f"--seed must be a non-negative integer, not {args.seed}")
     if args.seed is None:  # a fresh seed, printed and stored, so that the run can be repeated
@@ -171,8 +172,8 @@ def handler(args) -> int:
         if bar is not None:
             bar.close()
     extra = ""
-    for o in outputs:
-        res = write_specimen(o, spec, **({} if o.lower().endswith(".npz") else export_options))
+    for o, opts in zip(outputs, per_output):
+        res = write_specimen(o, spec, **opts)
         if not extra and hasattr(res, "tow_volumes") and hasattr(res, "n_elements"):  # a TowMesh
             sm = res.summary()
             extra = (f"; mesh {sm['hexahedra']} hexahedra + {sm['wedges']} wedges, tow volume "

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 from pathlib import Path
 
 from ..errors import OptionError
 
-__all__ = ["WRITERS", "write_specimen", "supported_suffixes"]
+__all__ = ["WRITERS", "write_specimen", "supported_suffixes", "writer_options", "route_options"]
 
 #: suffix -> (module, function); every writer is ``fn(path, specimen, **options)`` and writes atomically
 WRITERS: dict[str, tuple[str, str]] = {
@@ -23,6 +24,47 @@ WRITERS: dict[str, tuple[str, str]] = {
 
 def supported_suffixes() -> list[str]:
     return sorted(WRITERS)
+
+
+def _keywords(fn) -> set[str]:
+    return {p.name for p in inspect.signature(fn).parameters.values()
+            if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)} - {"path", "specimen", "spec", "occupancy"}
+
+
+def writer_options(suffix: str) -> frozenset[str]:
+    """Names of the keyword options the writer for ``suffix`` accepts.
+
+    A mesh writer takes its own keywords plus the mesh options of :func:`textile_dsl.mesh.build_mesh`;
+    a voxel writer those of :func:`textile_dsl.formats.voxels.voxelize` (``VOXEL_OPTIONS``).
+    """
+    suffix = suffix.lower()
+    if suffix not in WRITERS:
+        raise OptionError(f"unknown output suffix {suffix!r}; use one of {', '.join(supported_suffixes())}")
+    module, func = WRITERS[suffix]
+    names = _keywords(getattr(importlib.import_module(module), func))
+    if suffix in (".vti", ".npy"):
+        from .voxels import VOXEL_OPTIONS
+
+        names |= set(VOXEL_OPTIONS)
+    elif suffix != ".npz":
+        from .meshio_io import _MESH_OPTIONS
+
+        names |= set(_MESH_OPTIONS) - {"occupancy"}
+    return frozenset(names)
+
+
+def route_options(paths, options: dict) -> list[dict]:
+    """Split ``options`` between the outputs ``paths``: each writer gets the options it knows.
+
+    Raises :class:`OptionError` (before anything is generated or written) for an option that
+    none of the outputs' writers accepts.
+    """
+    known = [writer_options(Path(p).suffix) for p in paths]
+    unused = sorted(k for k in options if not any(k in kn for kn in known))
+    if unused:
+        sfx = ", ".join(sorted({Path(p).suffix.lower() for p in paths}))
+        raise OptionError(f"no writer of {sfx} has the option(s) {', '.join(unused)} (see docs/formats.md)")
+    return [{k: v for k, v in options.items() if k in kn} for kn in known]
 
 
 def write_specimen(path: str | os.PathLike, specimen, **options):

@@ -288,12 +288,15 @@ def _number(name: str, value, kind):
         raise OptionError(f"{name} must be {what}, not {value!r}") from None
 
 
+#: keyword options of ``write_npy`` / ``write_vti`` (those of :func:`voxelize` and its mesh)
+VOXEL_OPTIONS = ("nx", "ny", "nz", "dz", "zrange", "fibre", "extent", "chunk", "min_thickness", "fibre_window")
+
+
 def _image_of(specimen, options: dict) -> VoxelImage:
     if isinstance(specimen, VoxelImage):
         _check_left(options, "voxel")
         return specimen
-    keys = ("nx", "ny", "nz", "dz", "zrange", "fibre", "extent", "chunk", "min_thickness", "fibre_window")
-    vopts = {k: options.pop(k) for k in list(options) if k in keys}
+    vopts = {k: options.pop(k) for k in list(options) if k in VOXEL_OPTIONS}
     _check_left(options, "voxel")
     return voxelize(specimen, **vopts)
 
