@@ -270,7 +270,19 @@ def test_generate_notes_ordering_cycles(tmp_path, capsys):
     from pathlib import Path
 
     bad = Path(__file__).parent / "data" / "invalid" / "braid_cycle.tex"
-    assert main(["generate", str(bad), "--seed", "1", "-o", str(tmp_path / "s.npz")]) == 0
+    assert main(["generate", str(bad), "--seed", "1", "--no-check", "-o", str(tmp_path / "s.npz")]) == 0
     assert "formed a cycle" in capsys.readouterr().err
     assert main(["generate", "triaxial_braid", "--seed", "1", "-o", str(tmp_path / "t.npz")]) == 0
     assert "cycle" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["braid_cycle", "crosses_twice", "z_contradicts_crossings"])
+def test_generate_refuses_an_invalid_topology(name, tmp_path, capsys):
+    from pathlib import Path
+
+    bad = Path(__file__).parent / "data" / "invalid" / f"{name}.tex"
+    out = tmp_path / "s.npz"
+    assert main(["generate", str(bad), "--seed", "1", "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "the topology is invalid" in err and "--no-check" in err and "Traceback" not in err
+    assert not out.exists()

@@ -80,8 +80,12 @@ def register(subparsers) -> None:
                    help="output file; format from the suffix (.npz .vtu .msh .inp .vti .npy); repeatable")
     p.add_argument("-O", "--export-option", action="append", default=None, metavar="KEY=VALUE",
                    help="option for the mesh/voxel writers, e.g. hex_type=C3D8R (.inp), smooth_edges=true "
-                        "(meshes), nz=40 (voxels); each option goes to every non-.npz output, and a writer "
-                        "that does not know it is an error; repeatable (see docs/formats.md)")
+                        "(meshes), nz=40 (voxels); each option goes to the outputs whose writer accepts it, "
+                        "and one that no output accepts is an error; repeatable (see docs/formats.md)")
+    p.add_argument("--no-check", action="store_true",
+                   help="generate even if the topology checker finds violations (one-crossover rule, "
+                        "stacking cycles, geometry contradicting the crossings); by default they stop "
+                        "generate with exit code 1, as 'textile-dsl check' reports them")
     p.set_defaults(func=handler)
 
 
@@ -152,6 +156,15 @@ def handler(args) -> int:
     tune_allocator()
     arch = load(resolve_architecture(args.file))
     topo = arch.compile(**specimen_size_from_args(args))
+    if not args.no_check:  # a specimen of an invalid textile is meaningless: refuse, as `check` would
+        from ..checker import check_topology
+
+        report = check_topology(topo)
+        if report.errors:
+            print(report.format(max_per_rule=5), file=sys.stderr)
+            print(f"error: {arch.name}: the topology is invalid ({len(report.errors)} violation(s)); nothing "
+                  "was generated (fix the file, or use --no-check to generate anyway)", file=sys.stderr)
+            return 1
     if args.procedure == "cross-correlated" and not arch.correlations:
         print(f"note: {arch.name} has no 'correlation' rules; the cross-correlated procedure is the "
               "same as markov for it", file=sys.stderr)
