@@ -4,7 +4,9 @@ tables through the parser, the topology checker, and generation without interpen
 from __future__ import annotations
 
 import re
+import sys
 from math import gcd
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +14,9 @@ import pytest
 from textile_dsl.errors import DSLError, MultipleDSLErrors
 from textile_dsl.patterns import pattern_table, valid_satin_moves
 from textile_dsl.weave_convert import drawdown_to_tex
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _invariants import max_interpenetration  # noqa: E402
 
 O, U = 1, -1
 
@@ -218,42 +223,12 @@ def test_pattern_passes_checker_and_geometry_agrees(label, args):
     assert _geometry_agrees(arch.compile(cells=(2, 2)))
 
 
-def _have_generator() -> bool:
-    try:
-        from textile_dsl.generator import generate  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-_HAVE_GENERATOR = _have_generator()
-
-
 def _generate(topo, spacing):
     from textile_dsl.generator import generate
 
     return generate(topo, spacing=spacing, rng=1)
 
 
-def _interpenetration(spec) -> float:
-    """Largest z overlap (mm) between two different tows at one grid point of a specimen."""
-    occ = spec.occ
-    if len(occ) < 2:
-        return 0.0
-    key = occ.i.astype(np.int64) * (int(occ.j.max()) + 1) + occ.j
-    order = np.lexsort((occ.zlo, key))
-    k, lo, hi = key[order], occ.zlo[order], occ.zhi[order]
-    starts = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
-    ends = np.r_[starts[1:], len(k)]
-    worst = 0.0
-    for a, b in zip(starts, ends):
-        if b - a > 1:  # intervals sorted by zlo: each must start above every earlier top
-            top = np.maximum.accumulate(hi[a:b])[:-1]
-            worst = max(worst, float(np.max(top - lo[a + 1:b])))
-    return worst
-
-
-@pytest.mark.skipif(not _HAVE_GENERATOR, reason="generator not available yet")
 @pytest.mark.parametrize("label,args", PATTERNS, ids=[p[0] for p in PATTERNS])
 def test_pattern_generates_without_interpenetration(label, args):
     from textile_dsl.parser import parse_architecture
@@ -269,14 +244,9 @@ def test_pattern_generates_without_interpenetration(label, args):
     topo = arch.compile(cells=(1, 1))
     spec = generate(topo, spacing=0.1, rng=1, keep_trial=True)
     assert len(spec.occ) > 0
-    assert _interpenetration(_Occ(spec.trial)) > 0.01  # the corrections had work to do
+    assert max_interpenetration(spec.trial) > 0.01  # the corrections had work to do
     assert spec.stats["zorder_points"] > 0
-    assert _interpenetration(spec) <= 1e-9
-
-
-class _Occ:
-    def __init__(self, occ):
-        self.occ = occ
+    assert max_interpenetration(spec.occ) <= 1e-9
 
 
 def test_docs_show_a_drawdown_picture_of_every_pattern_family():

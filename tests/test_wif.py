@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +15,9 @@ from textile_dsl.formats.wif import UNITS_MM, draft_from_drawdown, parse_wif, re
 from textile_dsl.patterns import pattern_table
 from textile_dsl.weave_convert import (architecture_to_draft, draft_to_tex, drawdown_to_tex, reduce_drawdown,
                                        shift_classes, smallest_repeat)
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _invariants import max_interpenetration  # noqa: E402
 
 DATA = Path(__file__).parent / "data" / "wif"
 REAL = sorted(DATA.glob("*.wif"))
@@ -402,22 +406,7 @@ def test_real_file_imports_checks_and_generates(path):
     # straight-line profiles used before needed corrections at 6% to 46% of the points)
     assert spec.stats["zorder_points"] <= 0.03 * spec.stats["occupied_points"]
     assert set(np.unique(spec.occ.tow)) == set(range(topo.n_tows))  # every tow is in the specimen
-    assert _interpenetration(spec) <= 1e-9
-
-
-def _interpenetration(spec) -> float:
-    """Largest z overlap (mm) between two different tows at one grid point of a specimen."""
-    occ = spec.occ
-    key = occ.i.astype(np.int64) * (int(occ.j.max()) + 1) + occ.j
-    order = np.lexsort((occ.zlo, key))
-    k, lo, hi = key[order], occ.zlo[order], occ.zhi[order]
-    starts = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])
-    ends = np.r_[starts[1:], len(k)]
-    worst = 0.0
-    for a, b in zip(starts, ends):
-        if b - a > 1:
-            worst = max(worst, float(np.max(np.maximum.accumulate(hi[a:b])[:-1] - lo[a + 1:b])))
-    return worst
+    assert max_interpenetration(spec.occ) <= 1e-9
 
 
 # ----------------------------------------------------------------------------- export and round trips
