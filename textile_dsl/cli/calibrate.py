@@ -92,7 +92,8 @@ def run(args) -> int:
     with atomic_path(table) as tmp:
         tmp.write_text(body)
     print(before_after_table(res))
-    print(f"{res.message}\nwrote {out} and {table}")
-    if not res.converged:
+    if not res.converged:  # the message goes to stderr once, as the error
+        print(f"wrote {out} and {table} (best iterate)")
         raise CalibrationError(res.message)
+    print(f"{res.message}\nwrote {out} and {table}")
     return 0

@@ -28,7 +28,7 @@ def add_run_args(p) -> None:
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
                    help="run on a Dask distributed cluster instead of local processes")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
 
 
 def grid_kwargs(args) -> dict:
@@ -42,8 +42,11 @@ def grid_kwargs(args) -> dict:
 
 
 def progress_bar(desc: str, quiet: bool):
-    """A (callback, close) pair drawing a tqdm bar from the library's ``callback(done, total)``."""
-    if quiet:
+    """A (callback, close) pair drawing a tqdm bar from the library's ``callback(done, total)``.
+
+    No bar with ``quiet`` or when stderr is not a terminal (logs, CI), as ``generate`` does.
+    """
+    if quiet or not sys.stderr.isatty():
         return None, lambda: None
     from tqdm import tqdm
 
