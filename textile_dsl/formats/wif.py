@@ -73,6 +73,15 @@ _TRUE = {"true", "yes", "on", "1", "y", "t"}
 _FALSE = {"false", "no", "off", "0", "n", "f"}
 
 
+
+def _per_thread(base: float | None, overrides: dict[int, float], n: int) -> np.ndarray:
+    """Values of threads 1..n: ``base`` (NaN if None) with the per-thread ``overrides`` (1-based)."""
+    out = np.full(n, np.nan if base is None else base, dtype=float)
+    for k, v in overrides.items():
+        if 1 <= k <= n:
+            out[k - 1] = v
+    return out
+
 @dataclass
 class ThreadSet:
     """Warp or weft thread data (lengths in mm; ``None`` where the file gives none)."""
@@ -87,21 +96,11 @@ class ThreadSet:
 
     def spacing_of(self, n: int) -> np.ndarray:
         """Spacing (mm) of threads 1..n (NaN where unknown)."""
-        base = np.nan if self.spacing is None else self.spacing
-        out = np.full(n, base, dtype=float)
-        for k, v in self.spacings.items():
-            if 1 <= k <= n:
-                out[k - 1] = v
-        return out
+        return _per_thread(self.spacing, self.spacings, n)
 
     def thickness_of(self, n: int) -> np.ndarray:
         """Thickness (mm) of threads 1..n (NaN where unknown)."""
-        base = np.nan if self.thickness is None else self.thickness
-        out = np.full(n, base, dtype=float)
-        for k, v in self.thicknesses.items():
-            if 1 <= k <= n:
-                out[k - 1] = v
-        return out
+        return _per_thread(self.thickness, self.thicknesses, n)
 
 
 @dataclass
