@@ -27,7 +27,7 @@ from textile_dsl.api import load
 from textile_dsl.calibration import before_after_table, calibrate
 from textile_dsl.ensemble import PROCEDURES, run_ensemble
 from textile_dsl.report import (curves_markdown, acceptance, comparison_rows, figure_curves, figure_histograms, figure_narrowing,
-                                markdown_table, size_study)
+                                markdown_table, size_study, size_study_markdown)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -206,12 +206,7 @@ def main():
     figure_narrowing(figdir / "narrowing.png", st)
     md.append(f"{a.study_n} specimens per size, 0.1 mm grid; std/mean of the per-specimen RMSD (about the "
               "ensemble systematic curve):\n\n")
-    md.append("| W (cells) | " + " | ".join(st["spread"]) + " |")
-    md.append("|---|" + "---|" * len(st["spread"]))
-    for k, w in enumerate(st["W"]):
-        md.append(f"| {w:g} | " + " | ".join(f"{v[k]:.3f}" for v in st["spread"].values()) + " |")
-    md.append("\nlog-log slopes (W^(-1/2) gives −0.5): "
-              + ", ".join(f"{k} {s:+.2f}" for k, s in st["slope"].items()) + "\n")
+    md.append(size_study_markdown(st))
     md.append("![narrowing](validation/narrowing.png)\n")
     slopes = np.array(list(st["slope"].values()))
     summary.append(("W^(-1/2): mean slope within [-0.65, -0.35]", bool(-0.65 <= slopes.mean() <= -0.35),

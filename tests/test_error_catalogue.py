@@ -11,7 +11,6 @@ others).  ``# requires: patterns`` marks cases that need ``textile_dsl.patterns`
 
 from __future__ import annotations
 
-import importlib.util
 import re
 from pathlib import Path
 
@@ -54,9 +53,7 @@ def test_catalogue_is_large_enough():
 
 @pytest.mark.parametrize("path", FILES, ids=[f.stem for f in FILES])
 def test_bad_file(path: Path):
-    expected, requires = _expectations(path)
-    if "patterns" in requires and importlib.util.find_spec("textile_dsl.patterns") is None:
-        pytest.skip("textile_dsl.patterns not available yet")
+    expected, _ = _expectations(path)
     with pytest.raises(TextileError) as info:
         parse_architecture(path)
     exc = info.value
@@ -79,9 +76,7 @@ def test_bad_file(path: Path):
 @pytest.mark.parametrize("path", FILES, ids=[f.stem for f in FILES])
 def test_formatted_report(path: Path):
     """What ``check`` prints: file:line:col, the source line, a caret under the error; no token names."""
-    expected, requires = _expectations(path)
-    if "patterns" in requires and importlib.util.find_spec("textile_dsl.patterns") is None:
-        pytest.skip("textile_dsl.patterns not available yet")
+    expected, _ = _expectations(path)
     with pytest.raises(TextileError) as info:
         parse_architecture(path)
     report = info.value.format()

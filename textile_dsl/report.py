@@ -25,7 +25,7 @@ import numpy as np
 from ._util import atomic_path
 from .model import VARIABLES
 
-__all__ = ["comparison_rows", "acceptance", "curve_rows", "write_report", "size_study", "markdown_table",
+__all__ = ["comparison_rows", "acceptance", "curve_rows", "write_report", "size_study", "size_study_markdown", "markdown_table",
            "curves_markdown", "figure_curves", "figure_histograms", "figure_narrowing",
            "LOCUS", "UNITS"]
 
@@ -340,6 +340,16 @@ def size_study(arch, cells_list, n: int = 50, seed: int = 0, spacing=None, proce
 
 # ----------------------------------------------------------------------------------------- writer
 
+def size_study_markdown(study: dict) -> str:
+    """The W^(-1/2) table of :func:`size_study` (spread per size and variable) and its log-log slopes."""
+    lines = ["| W (cells) | " + " | ".join(study["spread"]) + " |", "|---|" + "---|" * len(study["spread"])]
+    for k, w in enumerate(study["W"]):
+        lines.append(f"| {w:g} | " + " | ".join(f"{v[k]:.3f}" for v in study["spread"].values()) + " |")
+    lines.append("\nlog-log slopes (W^(-1/2) gives -0.5): "
+                 + ", ".join(f"{k} {s:+.2f}" for k, s in study["slope"].items()) + "\n")
+    return "\n".join(lines)
+
+
 def write_report(out_dir, arch, runs: dict, study: dict | None = None, meta: dict | None = None,
                  variables=("xi", "z", "area")) -> dict:
     """Write ``report.json``, ``report.md`` and the pictures into ``out_dir``.
@@ -403,12 +413,7 @@ def write_report(out_dir, arch, runs: dict, study: dict | None = None, meta: dic
         figure_narrowing(fn, study)
         doc["size_study"] = study
         md.append("## Specimen size and the spread of per-specimen RMSD\n")
-        md.append("| W (cells) | " + " | ".join(study["spread"]) + " |")
-        md.append("|---|" + "---|" * len(study["spread"]))
-        for k, w in enumerate(study["W"]):
-            md.append(f"| {w:g} | " + " | ".join(f"{v[k]:.3f}" for v in study["spread"].values()) + " |")
-        md.append("\nlog-log slopes (expected -1/2): "
-                  + ", ".join(f"{k} {s:+.2f}" for k, s in study["slope"].items()) + "\n")
+        md.append(size_study_markdown(study))
         md.append(f"![narrowing]({fn.name})\n")
     with atomic_path(out / "report.json") as tmp:
         tmp.write_text(json.dumps(_clean(doc), indent=1, default=_json_default, allow_nan=False))
