@@ -113,13 +113,13 @@ def _join(
     return lines
 
 
-def _fill(line: str) -> list[str]:
-    """Break a long line after the commas of its first outermost list, aligned under its '['."""
-    if len(line) <= WIDTH:
-        return [line]
+def _outside_strings(line: str):
+    """``(i, ch, depth)`` for every character of ``line`` outside string literals.
+
+    ``depth`` is the bracket depth (``[`` and ``(``) after ``ch``; a string's quotes and
+    contents are skipped.  Linear in the length of the line.
+    """
     depth = 0
-    open_col = -1
-    cuts: list[int] = []
     in_string = False
     for i, ch in enumerate(line):
         if ch == '"':
@@ -128,12 +128,22 @@ def _fill(line: str) -> list[str]:
             continue
         if ch in "[(":
             depth += 1
-            if depth == 1 and ch == "[" and open_col < 0:
-                open_col = i
         elif ch in "])":
             depth -= 1
-            if depth == 0 and open_col >= 0:
-                break
+        yield i, ch, depth
+
+
+def _fill(line: str) -> list[str]:
+    """Break a long line after the commas of its first outermost list, aligned under its '['."""
+    if len(line) <= WIDTH:
+        return [line]
+    open_col = -1
+    cuts: list[int] = []
+    for i, ch, depth in _outside_strings(line):
+        if ch == "[" and depth == 1 and open_col < 0:
+            open_col = i
+        elif ch in "])" and depth == 0 and open_col >= 0:
+            break
         elif ch == "," and depth == 1 and open_col >= 0:
             cuts.append(i + 1)
     if not cuts:
@@ -158,18 +168,8 @@ def _split_input(line: str, cont: str) -> list[str]:
     """
     if len(line) <= WIDTH:
         return [line]
-    depth = 0
-    in_string = False
-    for i, ch in enumerate(line):
-        if ch == '"':
-            in_string = not in_string
-        if in_string:
-            continue
-        if ch in "[(":
-            depth += 1
-        elif ch in "])":
-            depth -= 1
-        elif depth == 0 and line.startswith(" input ", i) and line[:i].endswith("]"):
+    for i, ch, depth in _outside_strings(line):
+        if ch == " " and depth == 0 and line.startswith(" input ", i) and line[:i].endswith("]"):
             return _fill(line[:i]) + _fill(cont + line[i + 1 :])
     return _fill(line)
 

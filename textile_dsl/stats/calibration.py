@@ -536,10 +536,7 @@ def rewrite_profiles(text: str, profiles: dict, per_line: int = 6) -> str:
         if genus is None:
             raise OptionError(f"no genus {gname!r} in the source to rewrite")
         indent = " " * (genus.span.column - 1 + 2)
-        pts = [f"{a:.4f} mm: {b:.5f}{_VALUE_UNIT[v]}" for a, b in zip(phi, vals)]
-        rows = [", ".join(pts[k : k + per_line]) for k in range(0, len(pts), per_line)]
-        pad = " " * (len(f"profile {v} ["))
-        body = f"profile {v} [" + (",\n" + indent + pad).join(rows) + "]"
+        body = _points_text(phi, vals, v, indent, f"profile {v} ", per_line)
         stmt = find_profile(genus, v)
         if stmt is not None:
             edits.append(Edit(stmt.span, body))
