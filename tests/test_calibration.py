@@ -2,6 +2,7 @@
 calibrated .tex keeps everything but the stochastic numbers."""
 
 import types
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -266,14 +267,29 @@ def _tokens_outside(text, spans):
     return [(t.type, str(t)) for t in get_lark().lex(text) if not any(a <= t.start_pos < b for a, b in spans)]
 
 
-@pytest.mark.parametrize("name", ["demo", "plain_weave", "triaxial_braid", "angle_interlock"])
+@pytest.mark.parametrize(
+    "name",
+    ["demo", str(Path(__file__).parent / "data/legacy/plain_weave.tex"), "triaxial_braid", "angle_interlock"],
+)
 def test_calibrated_file_differs_only_in_the_calibrated_values(name):
     """Span-based rewrite: the token streams agree outside the calibrated values, and so do the lines."""
-    from textile_dsl.language.parser import read_source
+    from textile_dsl.language.parser import parse_syntax, read_source
+    from textile_dsl.language.source_edit import find_genus, find_stochastic, inherits_from
 
     text = SOURCE if name == "demo" else read_source(name)[0]
     arch = loads(text, filename="x.tex")
-    keys = [(g.name, v) for g in arch.genera for v in g.stochastic][::2]  # every other statement
+    tree = parse_syntax(text)
+    # every other statement that a genus block writes itself and no other genus takes (lines
+    # shared through templates get lines of their own: tests/test_calibration_inheritance.py)
+    names = [g.name for g in arch.genera]
+    keys = [
+        (g.name, v)
+        for g in arch.genera
+        for v in g.stochastic
+        if find_stochastic(find_genus(tree, g.name), v) is not None
+        and not any(inherits_from(tree, h, g.name, find_stochastic, v) for h in names)
+    ][::2]
+    assert keys
     vals = {k: (0.0123456 * (i + 1), 1.5 + i) for i, k in enumerate(keys)}
     new = rewrite_stochastic(text, vals)
     again = loads(new, filename="new.tex")  # re-parses

@@ -382,7 +382,7 @@ def test_explain_names_every_template_override_block_and_ply(name):
             assert any(n.startswith(f"from ply '{o.ply}'") for n in notes), notes
     # the files that use templates say so, with their overrides
     expected = {
-        "plain_weave": "# from template 'warp', overriding direction, stochastic xi, stochastic z, stochastic area",
+        "plain_weave": "# from template 'warp', overriding direction",
         "triaxial_braid": "# from template 'axial', overriding direction, spacing, offset, phase, shift",
         "layer_to_layer": "# from template 'b1', overriding offset",
         "hybrid_plain": "# block 2 of 2 of 'alternate' in genus 'warp'",

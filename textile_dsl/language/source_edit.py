@@ -31,10 +31,14 @@ __all__ = [
     "apply_edits",
     "find_genus",
     "find_profile",
+    "find_stochastic",
+    "inherits_from",
     "insert_before_close",
     "profile_input_edit",
     "span_offsets",
+    "statement_owner",
     "stochastic_edits",
+    "unshare_edits",
     "stochastic_input_edits",
 ]
 
@@ -110,6 +114,102 @@ def apply_edits(text: str, edits: Iterable[Edit]) -> str:
 def find_genus(tree: ast.TextileNode, name: str) -> ast.GenusNode | None:
     """The first ``genus NAME { ... }`` block called ``name``."""
     return next((g for g in tree.statements if isinstance(g, ast.GenusNode) and g.name.text == name), None)
+
+
+def find_stochastic(genus: ast.GenusNode, variable: str) -> ast.StochasticStmt | None:
+    """The first ``stochastic VARIABLE ...`` statement of a genus block."""
+    return next(
+        (s for s in genus.statements if isinstance(s, ast.StochasticStmt) and s.variable.text == variable),
+        None,
+    )
+
+
+def statement_owner(tree: ast.TextileNode, name: str, find, variable: str) -> ast.GenusNode | None:
+    """The genus block whose statement of ``variable`` genus ``name`` uses: its own, else its template's.
+
+    ``find(block, variable)`` is the statement a block writes, or None (:func:`find_profile`,
+    :func:`find_stochastic`).
+    The ``like`` chain is followed from genus ``name``; None when no block of the chain writes
+    it (the genus takes the default) or the genus is not in the source.
+
+    Notes
+    -----
+    O(chain length x blocks); a template cycle (refused by the parser) ends the walk.
+    """
+    seen: set[str] = set()
+    node = find_genus(tree, name)
+    while node is not None and node.name.text not in seen:
+        if find(node, variable) is not None:
+            return node
+        seen.add(node.name.text)
+        node = find_genus(tree, node.like.text) if node.like is not None else None
+    return None
+
+
+def inherits_from(tree: ast.TextileNode, name: str, template: str, find, variable: str) -> bool:
+    """Whether genus ``name`` takes its statement of ``variable`` through genus ``template``.
+
+    True when ``template`` is on the ``like`` chain of ``name`` and no block before it on the
+    chain (``name``'s own included) writes the statement (``find(block, variable)``): a line
+    given to ``template`` (edited or added) would then change ``name`` too.
+
+    Notes
+    -----
+    O(chain length x blocks).
+    """
+    node = find_genus(tree, name)
+    seen = {name}
+    while node is not None and find(node, variable) is None and node.like is not None:
+        node = find_genus(tree, node.like.text)
+        if node is None or node.name.text in seen:
+            return False
+        if node.name.text == template:
+            return True
+        seen.add(node.name.text)
+    return False
+
+
+def unshare_edits(text: str, tree: ast.TextileNode, names: Iterable[str]) -> list[Edit]:
+    """Edits giving each of ``names`` that a shared block declares a block of its own.
+
+    ``genus a, b, c { ... }`` becomes ``genus a { ... }`` followed by ``genus b like a { }``
+    and ``genus c like a { }``: the same genera, in the same order, with the same statements
+    (a template genus starts from every statement of its template), so the file means the same,
+    but each genus can now be given values of its own (``calibrate`` writes per genus).
+
+    Examples
+    --------
+    >>> from textile_dsl.language.parser import parse_syntax
+    >>> text = "textile t {\\n  genus a, b { direction x }\\n}"
+    >>> print(apply_edits(text, unshare_edits(text, parse_syntax(text), ["b"])))
+    textile t {
+      genus a { direction x }
+      genus b like a { }
+    }
+
+    Notes
+    -----
+    Linear in the number of statements.
+    """
+    wanted = set(names)
+    edits: list[Edit] = []
+    done: set[str] = set()
+    starts = _line_starts(text)
+    for g in tree.statements:
+        if not isinstance(g, ast.GenusNode) or not g.group or len(g.group) < 2:
+            continue
+        first, rest = g.group[0], g.group[1:]
+        if first.text in done or not wanted & {n.text for n in g.group}:
+            continue
+        done.add(first.text)
+        last = g.group[-1].span
+        head = SourceSpan(first.span.file, first.span.line, first.span.column, last.end_line, last.end_column)
+        edits.append(Edit(head, first.text))
+        a, end = _offsets(starts, g.span)
+        indent = " " * (a - (text.rfind("\n", 0, a) + 1))
+        more = "".join(f"\n{indent}genus {n.text} like {first.text} {{ }}" for n in rest)
+        edits.append(Edit(_span_at(starts, g.span.file, end), more))
+    return edits
 
 
 def find_profile(genus: ast.GenusNode, variable: str) -> ast.ProfileStmt | None:

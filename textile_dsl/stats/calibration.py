@@ -46,17 +46,22 @@ from typing import Any
 import numpy as np
 
 from textile_dsl.errors import OptionError, TextileError
+from textile_dsl.language import ast
 from textile_dsl.language.model import VARIABLES, Profile, Stochastic
-from textile_dsl.language.parser import parse_syntax
+from textile_dsl.language.parser import parse_architecture, parse_syntax
 from textile_dsl.language.source_edit import (
     Edit,
     apply_edits,
     find_genus,
     find_profile,
+    find_stochastic,
+    inherits_from,
     insert_before_close,
     profile_input_edit,
+    statement_owner,
     stochastic_edits,
     stochastic_input_edits,
+    unshare_edits,
 )
 
 __all__ = [
@@ -423,7 +428,7 @@ def calibrate(
     cal = with_inputs(arch, best["inputs"], best["profiles"])
     tex = None
     if arch.source_text:
-        tex = rewrite_inputs(arch.source_text, best["inputs"])
+        tex = rewrite_inputs(arch.source_text, best["inputs"], arch)
         if best["profiles"]:
             tex = rewrite_profile_inputs(tex, best["profiles"], arch)
     return CalibrationResult(
@@ -491,21 +496,109 @@ def rewrite_stochastic(text: str, values: dict) -> str:
     -----
     Linear in the length of the source.
     """
-    return _edit_stochastic(text, values, stochastic_edits, "no stochastic statement to rewrite for ")
+    return _edit_stochastic(text, values, stochastic_edits, inputs=False)
 
 
-def _edit_stochastic(text: str, values: dict, edits_of, missing_message: str) -> str:
-    """``text`` with the (sigma, zeta) of ``values`` written by the source edits ``edits_of`` makes."""
+def _own_blocks(text: str, keys) -> tuple[str, Any]:
+    """``text`` with every genus of ``keys`` that a shared block declares given a block of its own."""
     tree = parse_syntax(text)
+    edits = unshare_edits(text, tree, {g for g, _ in keys})
+    if edits:
+        text = apply_edits(text, edits)
+        tree = parse_syntax(text)
+    return text, tree
+
+
+def _block_indent(genus) -> str:
+    return " " * (genus.span.column - 1 + 2)
+
+
+def _stochastic_text(v: str, st: Stochastic, given: tuple[float, float] | None = None) -> str:
+    """``stochastic V sigma S [input SI] zeta Z [input ZI]`` of a model line, ``given`` its new inputs."""
+    sig_in, zet_in = given if given is not None else (st.input_sigma, st.input_zeta)
+    unit = _SIGMA_UNIT.get(v, "")
+    sigma = _fmt(st.sigma) + unit + ("" if sig_in is None else " input " + _fmt(sig_in) + unit)
+    zeta = _fmt(st.zeta) + " mm" + ("" if zet_in is None else " input " + _fmt(zet_in) + " mm")
+    return f"stochastic {v} sigma {sigma} zeta {zeta}"
+
+
+def _add_line(pending: dict, node, line: str) -> None:
+    """Queue ``line`` (indented, no newline) for the end of genus block ``node``."""
+    pending.setdefault(node.name.text, (node, []))[1].append(line)
+
+
+def _line_edits(text: str, pending: dict) -> list[Edit]:
+    """One edit per genus block adding its queued lines before its closing brace."""
+    return [insert_before_close(text, node, "\n".join(lines)) for node, lines in pending.values()]
+
+
+def _keep_inheritors(tree, keys, find, kept, pending: dict) -> None:
+    """Queue lines that keep what a genus had when the template line it takes is edited or added.
+
+    Every genus not in ``keys`` that takes its statement of a variable through a genus of
+    ``keys`` (:func:`~textile_dsl.language.source_edit.inherits_from`) gets ``kept(genus,
+    variable, indent)`` as a line of its own.
+    """
+    nodes = [n for n in tree.statements if isinstance(n, ast.GenusNode)]
+    for g, v in keys:
+        for node in nodes:
+            h = node.name.text
+            if (h, v) not in keys and inherits_from(tree, h, g, find, v):
+                line = kept(h, v, _block_indent(node))
+                _add_line(
+                    pending, node, _block_indent(node) + line + f"   # kept: {g}'s line is calibrated for {g}"
+                )
+
+
+def _edit_stochastic(text: str, values: dict, edits_of, *, inputs: bool, arch=None) -> str:
+    """``text`` with the (sigma, zeta) of ``values`` written by the source edits ``edits_of`` makes.
+
+    ``inputs``: the values are generator inputs written beside the targets (else they replace
+    them).  A genus without a line of its own gets one; see :func:`rewrite_inputs`.
+    """
+    text, tree = _own_blocks(text, values)
+    models: list = [arch]
+
+    def model():
+        if models[0] is None:
+            models[0] = parse_architecture(text)
+        return models[0]
+
+    own: dict = {}
+    pending: dict = {}
+    missing = []
+    for g, v in values:
+        node = find_genus(tree, g)
+        owner = statement_owner(tree, g, find_stochastic, v)
+        if node is None or owner is None:
+            missing.append((g, v))
+        elif owner is node:
+            own[(g, v)] = values[(g, v)]
+        else:
+            st = model().genus(g).stochastic[v]
+            if not inputs:
+                st = Stochastic(variable=v, sigma=values[(g, v)][0], zeta=values[(g, v)][1])
+            line = _stochastic_text(v, st, values[(g, v)] if inputs else None)
+            note = f"   # calibrated: {g}'s own line (it had {owner.name.text}'s)"
+            _add_line(pending, node, _block_indent(node) + line + note)
+    if missing:
+        what = "write an input into" if inputs else "rewrite"
+        raise OptionError(
+            f"no stochastic statement to {what} for " + ", ".join(f"{g}.{v}" for g, v in missing)
+        )
     reps = {
         (g, v): {"sigma": _fmt(sig) + _SIGMA_UNIT.get(v, ""), "zeta": _fmt(zet) + " mm"}
-        for (g, v), (sig, zet) in values.items()
+        for (g, v), (sig, zet) in own.items()
     }
-    edits, found = edits_of(tree, reps)
-    missing = [k for k in values if k not in found]
-    if missing:
-        raise OptionError(missing_message + ", ".join(f"{g}.{v}" for g, v in missing))
-    return apply_edits(text, edits)
+    edits, _ = edits_of(tree, reps)
+    _keep_inheritors(
+        tree,
+        values,
+        find_stochastic,
+        lambda h, v, _: _stochastic_text(v, model().genus(h).stochastic[v]),
+        pending,
+    )
+    return apply_edits(text, edits + _line_edits(text, pending))
 
 
 def rewrite_profiles(text: str, profiles: dict, per_line: int = 6) -> str:
@@ -529,8 +622,9 @@ def rewrite_profiles(text: str, profiles: dict, per_line: int = 6) -> str:
     -----
     Linear in the length of the source and the number of points.
     """
-    tree = parse_syntax(text)
+    text, tree = _own_blocks(text, profiles)
     edits = []
+    pending: dict = {}
     for (gname, v), (phi, vals) in profiles.items():
         genus = find_genus(tree, gname)
         if genus is None:
@@ -541,8 +635,30 @@ def rewrite_profiles(text: str, profiles: dict, per_line: int = 6) -> str:
         if stmt is not None:
             edits.append(Edit(stmt.span, body))
         else:
-            edits.append(insert_before_close(text, genus, indent + body + "   # calibrated"))
-    return apply_edits(text, edits)
+            _add_line(pending, genus, indent + body + "   # calibrated")
+    _keep_profiles(text, tree, profiles, None, per_line, pending)
+    return apply_edits(text, edits + _line_edits(text, pending))
+
+
+def _keep_profiles(text: str, tree, keys, arch, per_line: int, pending: dict) -> None:
+    """Queue own ``profile`` lines (the model's target and input curves) for genera inheriting a changed one."""
+    if not any(
+        inherits_from(tree, n.name.text, g, find_profile, v)
+        for g, v in keys
+        for n in tree.statements
+        if isinstance(n, ast.GenusNode)
+    ):
+        return
+    model = arch if arch is not None else parse_architecture(text)
+
+    def kept(h: str, v: str, indent: str) -> str:
+        g = model.genus(h)
+        line = _curve_text(g.target_profile(v), v, indent, f"profile {v} ", per_line)
+        if v in g.target_profiles:
+            line += "\n" + indent + "  " + _curve_text(g.profile(v), v, indent + "  ", "input ", per_line)
+        return line
+
+    _keep_inheritors(tree, keys, find_profile, kept, pending)
 
 
 def _points_text(phi, vals, v: str, indent: str, head: str, per_line: int) -> str:
@@ -562,7 +678,7 @@ def _curve_text(profile, v: str, indent: str, head: str, per_line: int) -> str:
     return _points_text(phi, vals, v, indent, head, per_line)
 
 
-def rewrite_inputs(text: str, values: dict) -> str:
+def rewrite_inputs(text: str, values: dict, arch=None) -> str:
     """Write the generator's input sigma/zeta beside the targets of ``stochastic`` statements.
 
     ``sigma 0.034 mm zeta 3.65 mm`` becomes ``sigma 0.034 mm input 0.041 mm zeta 3.65 mm input
@@ -576,11 +692,19 @@ def rewrite_inputs(text: str, values: dict) -> str:
     values : dict
         ``(genus, variable) -> (sigma, zeta)`` inputs in model units (mm, mm^2, deg), written
         with explicit units.
+    arch : Architecture, optional
+        The model of ``text`` (parsed from ``text`` when needed and not given): a genus whose
+        ``stochastic`` line is its template's (``like``) gets a line of its own, the model's
+        targets with the inputs beside them, and a genus that inherits a line given an input
+        keeps what it had (a line of its own).  A shared block (``genus a, b { ... }``) that
+        holds a calibrated genus is first split (:func:`~textile_dsl.language.source_edit.unshare_edits`),
+        so every genus carries its own inputs.
 
     Raises
     ------
     OptionError
-        If a requested ``(genus, variable)`` has no ``stochastic`` statement.
+        If a requested ``(genus, variable)`` has no target (no ``stochastic`` line in its block
+        or its templates).
 
     Examples
     --------
@@ -593,9 +717,7 @@ def rewrite_inputs(text: str, values: dict) -> str:
     -----
     Linear in the length of the source.
     """
-    return _edit_stochastic(
-        text, values, stochastic_input_edits, "no stochastic statement to write an input into for "
-    )
+    return _edit_stochastic(text, values, stochastic_input_edits, inputs=True, arch=arch)
 
 
 def rewrite_profile_inputs(text: str, profiles: dict, arch=None, per_line: int = 6) -> str:
@@ -623,8 +745,9 @@ def rewrite_profile_inputs(text: str, profiles: dict, arch=None, per_line: int =
     -----
     Linear in the length of the source and the number of points.
     """
-    tree = parse_syntax(text)
+    text, tree = _own_blocks(text, profiles)
     edits = []
+    pending: dict = {}
     for (gname, v), (phi, vals) in profiles.items():
         genus = find_genus(tree, gname)
         if genus is None:
@@ -642,10 +765,9 @@ def rewrite_profile_inputs(text: str, profiles: dict, arch=None, per_line: int =
         target = _curve_text(arch.genus(gname).target_profile(v), v, indent, f"profile {v} ", per_line)
         given = _points_text(phi, vals, v, indent + "  ", "input ", per_line)
         note = f"# calibrated: the target {v} curve is the file's, the generator's input follows\n"
-        edits.append(
-            insert_before_close(text, genus, indent + note + indent + target + "\n" + indent + "  " + given)
-        )
-    return apply_edits(text, edits)
+        _add_line(pending, genus, indent + note + indent + target + "\n" + indent + "  " + given)
+    _keep_profiles(text, tree, profiles, arch, per_line, pending)
+    return apply_edits(text, edits + _line_edits(text, pending))
 
 
 def before_after_table(result: CalibrationResult) -> str:
