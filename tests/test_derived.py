@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import textile_dsl
-from textile_dsl._util import bundled_names
+from textile_dsl._util import bundled_names, resource_dir
 from textile_dsl.errors import TextileError
 from textile_dsl.geometry import ellipse_height
 from textile_dsl.language.emit import core_text
@@ -155,6 +155,68 @@ def test_bias_derivation_braid():
     assert z(s).max() > 0 > z(s).min()  # it interlaces: over and under along the bias tow
     rep = _report(arch, rules=("geometry", "one-crossover"))
     assert rep.checked["crossovers"] > 50 and not rep.errors and not rep.warnings
+
+
+BIAS = """textile b {{ cell bias {a} deg spacing {S} mm tows 2
+  genus plus {{ direction {a} deg; tows 2; spacing {S} mm; period 2*{S} mm/sin({c} deg)
+    section area 0.1131 mm2 aspect 10; path plateau clearance 0.005 mm }}
+  genus minus like plus {{ direction -{a} deg; offset {o} mm }}
+  crossings plus/minus pattern plain }}"""
+
+
+def _plateau_and_ramp(z, period: float) -> tuple[float, float]:
+    """Half-length of the upper plateau and length of one ramp of a two-level path (mm)."""
+    s = np.linspace(0.0, period, 200_001)[:-1]
+    v = z(s)
+    top, low = v.max(), v.min()
+    up = np.mean(np.abs(v - top) < 1e-12) * period
+    down = np.mean(np.abs(v - low) < 1e-12) * period
+    return 0.5 * up, 0.5 * (period - up - down)
+
+
+@pytest.mark.parametrize(
+    ("S", "regime"), [(2.2, "footprint"), (1.9, "steepest ramp"), (1.4, "overlapping footprints")]
+)
+def test_bias_plateaus_cover_the_sheared_footprint(S, regime):
+    """At a 60 deg crossing the footprint of the crossing tow along a tow is w/(2 sin) + (w/2) cot
+    (the shear across the own width); the plateau covers all of it where a ramp fits between two
+    footprints, leaves a 45 deg ramp where only a steeper one would fit, and stays capped at 0.35
+    of the interval where the footprints overlap."""
+    from textile_dsl.language.zpath import BIAS_RAMP_MAX_DEG, PLATEAU_CAP
+
+    theta = np.radians(60.0)
+    arch = parse_architecture(BIAS.format(a=30, c=60, S=S, o=S / 2))
+    plus = arch.genus("plus")
+    half, ramp = _plateau_and_ramp(plus.profile("z"), plus.period)
+    w, gap = 1.2, S / np.sin(theta)  # the tows' width (0.1131 mm2, aspect 10) and the interval
+    footprint = w / (2 * np.sin(theta)) + (w / 2) / np.tan(theta)
+    dz = 2 * max(v for _, v in plus.profile("z").points)
+    rep = check_topology(textile_dsl.compile(arch, cells=(2, 2)), rules=("sections",), grid_spacing=0.03)
+    if regime == "footprint":
+        assert 2 * footprint + dz < gap  # a 45 deg ramp fits between the footprints
+        assert half == pytest.approx(footprint, abs=1e-3)
+        assert not rep.warnings, rep.format()
+    elif regime == "steepest ramp":
+        assert 2 * footprint < gap < 2 * footprint + dz
+        assert ramp == pytest.approx(dz / np.tan(np.radians(BIAS_RAMP_MAX_DEG)), abs=1e-3)
+        assert PLATEAU_CAP * gap < half < footprint
+        assert not rep.warnings, rep.format()
+    else:
+        assert 2 * footprint > gap
+        assert half == pytest.approx(PLATEAU_CAP * gap, abs=1e-3)  # as before bias plateaus grew
+        assert rep.warnings  # no ramp can pass between overlapping footprints
+
+
+def test_right_angle_plateaus_stay_capped():
+    """Right-angle crossings have no shear: the reference plain weave's plateaus stay capped at 0.35
+    of the 1 mm interval although its tows are 0.875 mm wide (what its yarn fraction is pinned to)."""
+    from textile_dsl.language.zpath import PLATEAU_CAP
+
+    arch = textile_dsl.load(resource_dir("architectures") / "reference" / "scida_plain_weave.tex")
+    warp = arch.genus("warp")
+    half, _ = _plateau_and_ramp(warp.profile("z"), warp.period)
+    assert half == pytest.approx(PLATEAU_CAP * 1.0, abs=1e-3)
+    assert 0.5 * 0.6875 / (np.pi / 4) > PLATEAU_CAP  # the half width would take more
 
 
 def test_smooth_path_is_smooth_and_level_at_crossings():

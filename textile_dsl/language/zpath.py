@@ -5,9 +5,13 @@ topology: at every crossing with a tow of another genus it clears that tow's top
 its bottom (``under``) by its ``clearance``, and between crossings it follows a path *shape*:
 
 ``plateau``
-    held flat across the crossing tow's footprint (``w_H / 2`` plus, for a bias crossing, the
-    reach of the own half width), linear ramps between; a plateau never takes more than
-    :data:`PLATEAU_CAP` of the distance to a neighbouring crossing at a different level.
+    held flat across the crossing tow's footprint along the tow, linear ramps between.  At right
+    angles the footprint is ``w_H / 2``, and a plateau takes at most :data:`PLATEAU_CAP` of the
+    distance to a neighbouring crossing at a different level.  At a bias crossing (angle
+    ``theta``) the footprint is ``w_H / (2 sin theta)`` (capped alike) plus its shear across the
+    own width, ``(w_G / 2) |cot theta|``, which is added whole where the neighbouring footprints
+    leave a ramp between them no steeper than :data:`BIAS_RAMP_MAX_DEG`; where they overlap, the
+    capped plateaus stay.
 ``smooth``
     a cosine (half-sine) ramp between successive crossing levels, flat where they are equal.
 
@@ -60,6 +64,7 @@ from textile_dsl.language.model import CrossingRule, Genus, Profile
 __all__ = [
     "PATH_SHAPES",
     "PLATEAU_CAP",
+    "BIAS_RAMP_MAX_DEG",
     "SMOOTH_STEPS",
     "MAX_CONSTRAINTS",
     "PathSpec",
@@ -78,6 +83,10 @@ PATH_SHAPES = ("plateau", "smooth")
 #: Largest fraction of the distance to a neighbouring crossing at another level that a plateau
 #: half-length may take (ours: leaves at least 30 % of each interval for the ramp).
 PLATEAU_CAP = 0.35
+#: Steepest ramp (degrees) that widening a plateau across a bias crossing's sheared footprint may
+#: leave to the next level (ours: grid-plane sections there are at most sqrt(2) times the normal
+#: height).  Right-angle crossings have no shear and are never widened.
+BIAS_RAMP_MAX_DEG = 45.0
 #: Points per interval of a ``smooth`` path (the cosine ramp is tabulated, then interpolated).
 SMOOTH_STEPS = 8
 #: Most crossing constraints gathered for one genus (refused beyond: the tables are too fine).
@@ -86,6 +95,8 @@ MAX_CONSTRAINTS = 200_000
 #: paths of tows agree.
 _S_TOL = 1e-6
 _Z_TOL = 1e-9
+#: |cos| of the crossing angle below which a crossing counts as one at right angles (no shear).
+_COS_TOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -130,10 +141,11 @@ class _Bound:
     s: float  # absolute along-tow coordinate of the crossing on the derived tow
     lo: float
     hi: float
-    half: float  # plateau half-length
+    half: float  # plateau half-length: the crossing tow's footprint along the tow
     partner: str  # "genus k" of the partner tow
     xy: tuple[float, float]
     genus: str = ""  # the partner's genus
+    shear: float = 0.0  # the part of ``half`` due to the crossing angle (0 at right angles)
 
 
 def _rule_sign(rules: list[CrossingRule], a: str, b: str):
@@ -184,6 +196,9 @@ def _tow_bounds(
         sin = abs(dn)
         cos = abs(float(fg.d @ fo.d))
         half = (0.5 * w_o + 0.5 * w_g * cos) / sin
+        # the footprint's shear across the own width; exactly 0 at right angles (those keep the
+        # plateau they always had, to the last bit)
+        shear = 0.5 * w_g * cos / sin if cos > _COS_TOL else 0.0
         fixed = other.name not in derived
         for j in range(j_lo, j_hi + 1):
             s = base + j * step
@@ -200,7 +215,9 @@ def _tow_bounds(
                 z_o = 0.0
                 reach = 0.5 * h_g + 0.5 * spec.clearance
             lo, hi = (z_o + reach, math.inf) if rel > 0 else (-math.inf, z_o - reach)
-            out.append(_Bound(s, lo, hi, half, f"{other.name} {j}", (float(p[0]), float(p[1])), other.name))
+            out.append(
+                _Bound(s, lo, hi, half, f"{other.name} {j}", (float(p[0]), float(p[1])), other.name, shear)
+            )
     return out
 
 
@@ -214,6 +231,8 @@ class _Node:
     xy: tuple[float, float]
     lo_from: str = ""
     hi_from: str = ""
+    #: (footprint half-length, its shear) of every partner with a sheared (bias) footprint
+    bias: list[tuple[float, float]] = field(default_factory=list)
 
     @property
     def value(self) -> float:
@@ -238,6 +257,8 @@ def _nodes(bounds: list[_Bound], s0: float) -> list[_Node]:
                 n.hi, n.hi_from = b.hi, b.genus
             n.half = max(n.half, b.half)
             n.partners.append(b.partner)
+            if b.shear > 0:
+                n.bias.append((b.half, b.shear))
         else:
             nodes.append(
                 _Node(
@@ -249,6 +270,7 @@ def _nodes(bounds: list[_Bound], s0: float) -> list[_Node]:
                     b.xy,
                     b.genus if b.lo > -math.inf else "",
                     b.genus if b.hi < math.inf else "",
+                    [(b.half, b.shear)] if b.shear > 0 else [],
                 )
             )
     return nodes
@@ -262,7 +284,7 @@ def _same(a: list[_Node], b: list[_Node], tol: float = _S_TOL) -> bool:
 
 def _rotate(nodes: list[_Node], du: float, period: float) -> list[_Node]:
     """The nodes moved by -du along the tow (mod period), sorted."""
-    out = [_Node((n.s - du) % period, n.lo, n.hi, n.half, n.partners, n.xy) for n in nodes]
+    out = [_Node((n.s - du) % period, n.lo, n.hi, n.half, n.partners, n.xy, bias=n.bias) for n in nodes]
     for n in out:
         if n.s > period - _S_TOL:
             n.s -= period
@@ -271,17 +293,48 @@ def _rotate(nodes: list[_Node], du: float, period: float) -> list[_Node]:
     return sorted(out, key=lambda n: n.s)
 
 
+def _plateau_sides(n: _Node, nxt: _Node, gap: float) -> tuple[float, float]:
+    """Half-lengths of the plateaus of ``n`` (towards ``nxt``) and of ``nxt`` (towards ``n``),
+    ``gap`` apart along the tow.
+
+    At one level each takes at most half the gap.  Between levels each is its footprint capped at
+    :data:`PLATEAU_CAP` of the gap (as at right angles, where a footprint is the crossing tow's half
+    width); a bias footprint's shear, ``(w / 2) |cot theta|`` (``w`` the own width, ``theta`` the
+    crossing angle), is added on top of the capped part when the two footprints leave a ramp
+    between them, as far as that ramp stays within :data:`BIAS_RAMP_MAX_DEG`.  Where the two
+    footprints overlap no ramp can pass between them and the capped plateaus stay.
+    """
+    if abs(nxt.value - n.value) <= _Z_TOL:
+        return min(n.half, 0.5 * gap), min(nxt.half, 0.5 * gap)
+    cap = PLATEAU_CAP * gap
+    base = [min(n.half, cap), min(nxt.half, cap)]
+    if not (n.bias or nxt.bias) or n.half + nxt.half > gap:
+        return base[0], base[1]
+    # the capped centreline footprint plus the whole shear, per bias partner; the widest wins
+    ext = [
+        max([0.0] + [min(h - r, cap) + r - b for h, r in node.bias])
+        for node, b in ((n, base[0]), (nxt, base[1]))
+    ]
+    ramp = abs(nxt.value - n.value) / math.tan(math.radians(BIAS_RAMP_MAX_DEG))
+    room, want = gap - base[0] - base[1] - ramp, ext[0] + ext[1]
+    if want > max(room, 0.0):  # the ramp would be steeper than allowed: the plateaus share what it leaves
+        f = max(room, 0.0) / want
+        ext = [e * f for e in ext]
+    return base[0] + ext[0], base[1] + ext[1]
+
+
 def _plateau_points(nodes: list[_Node], period: float) -> list[tuple[float, float]]:
     m = len(nodes)
+    right: list[float] = [0.0] * m
+    left: list[float] = [0.0] * m
+    for i, n in enumerate(nodes):
+        nxt = nodes[(i + 1) % m]
+        gap = (nxt.s - n.s) % period or period
+        right[i], left[(i + 1) % m] = _plateau_sides(n, nxt, gap)
     pts: list[tuple[float, float]] = []
     for i, n in enumerate(nodes):
-        prev, nxt = nodes[i - 1], nodes[(i + 1) % m]
-        gl = (n.s - prev.s) % period or period
-        gr = (nxt.s - n.s) % period or period
-        al = min(n.half, 0.5 * gl if abs(prev.value - n.value) <= _Z_TOL else PLATEAU_CAP * gl)
-        ar = min(n.half, 0.5 * gr if abs(nxt.value - n.value) <= _Z_TOL else PLATEAU_CAP * gr)
-        pts.append((n.s - al, n.value))
-        pts.append((n.s + ar, n.value))
+        pts.append((n.s - left[i], n.value))
+        pts.append((n.s + right[i], n.value))
     return pts
 
 
