@@ -58,7 +58,13 @@ def test_sections_are_sensible(arch):
     for g in arch.genera:
         area = [v for _, v in _target(g, "area").points]
         aspect = [v for _, v in _target(g, "aspect").points]
-        assert lo_ar <= min(aspect) and max(aspect) <= 12.0  # aspect ratio ~10
+        cos = 1.0  # a written normal section: its grid-plane aspect is ar cos(phi) on a derived ramp
+        if any(n.startswith("area and aspect: the written normal section") for n in g.notes):
+            zp = g.profile("z").points
+            sz = np.array([p[0] for p in zp] + [zp[0][0] + g.period])
+            vz = np.array([p[1] for p in zp] + [zp[0][1]])
+            cos = float(np.cos(np.arctan(np.abs(np.diff(vz) / np.diff(sz)).max())))
+        assert lo_ar * cos <= min(aspect) + 1e-12 and max(aspect) <= 12.0  # aspect ratio ~10
         w = ellipse_width(np.array(area)[:, None], np.array(aspect)[None, :])
         assert lo_w <= w.min()
         if name in DENSE:  # wide, but every tow within its pitch: no nominal overlap of neighbours
@@ -66,7 +72,7 @@ def test_sections_are_sensible(arch):
             assert ellipse_width(_target(g, "area")(s), _target(g, "aspect")(s)).max() <= g.spacing
         else:
             assert w.max() <= 2.0  # widths 1-2 mm
-        if name in PAPER:
+        if name in PAPER and cos == 1.0:
             h = ellipse_height(np.array(area)[:, None], np.array(aspect)[None, :])
             z = np.abs([v for _, v in _target(g, "z").points]) + h.max() / 2
         else:  # section heights where they are (a derived leg is high where it is inclined)

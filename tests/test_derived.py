@@ -15,7 +15,12 @@ from textile_dsl.errors import TextileError
 from textile_dsl.geometry import ellipse_height
 from textile_dsl.language.emit import core_text
 from textile_dsl.language.parser import parse_architecture
-from textile_dsl.topology.check import MAX_INCLINATION_DEG, check_architecture, check_topology
+from textile_dsl.topology.check import (
+    DEFAULT_RULES,
+    MAX_INCLINATION_DEG,
+    check_architecture,
+    check_topology,
+)
 
 DATA = Path(__file__).parent / "data" / "derived"
 #: the bundled files written with derived geometry (no z written): they must say so
@@ -445,7 +450,7 @@ def test_explain_names_every_template_override_block_and_ply(name):
     # the files that use templates say so, with their overrides
     expected = {
         "plain_weave": "# from template 'warp', overriding direction",
-        "triaxial_braid": "# from template 'axial', overriding direction, spacing, offset, phase, shift",
+        "triaxial_braid": "# from template 'axial', overriding direction, spacing, offset",
         "layer_to_layer": "# from template 'b1', overriding offset",
         "hybrid_plain": "# block 2 of 2 of 'alternate' in genus 'warp'",
         "laminate_plain_2ply": "# from ply 'top'",
@@ -569,10 +574,14 @@ def test_derived_triaxial_braid_has_the_bundled_orderings():
     a, b = textile_dsl.compile(derived, cells=(2, 2)), textile_dsl.compile(bundled, cells=(2, 2))
     for field in ("Oz", "Orho", "crossings", "crossing_xy", "tow_offset", "genus", "tow_names"):
         assert np.array_equal(np.asarray(getattr(a, field)), np.asarray(getattr(b, field))), field
-    rep = check_topology(a)
+    rep = check_topology(a, rules=(*DEFAULT_RULES, "sections"))
     assert rep.ok and not rep.warnings, rep.format()
     plus = derived.genus("plus").profile("z")
     assert max(v for _, v in plus.points) > 0.12  # over the axial tows at the triple points
+    # the same derived paths and phases as the bundled file's 'let' and template spelling
+    for name in ("plus", "minus"):
+        g, h = derived.genus(name), bundled.genus(name)
+        assert g.profile("z") == h.profile("z") and (g.phase, g.shift) == (h.phase, h.shift)
 
 
 def test_stack_implies_a_binders_rules_with_inner_layers():

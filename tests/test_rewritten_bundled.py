@@ -1,8 +1,7 @@
 """The paper's plain weave and triaxial braid, rewritten in the new style (issue 10): ``let``,
-templates (``like``), ``pattern plain``, and for the plain weave derived z paths (``path
-plateau``).  Their first versions are kept as test data (``tests/data/legacy/``); both texts
-must compile to the same topology.  The triaxial braid keeps its written z paths (its header
-says why), so its two texts also give the same model and the same specimen, value for value."""
+templates (``like``), ``pattern plain`` and derived z paths (``path plateau``).  Their first
+versions, which wrote their z paths by hand, are kept as test data (``tests/data/legacy/``); both
+texts must compile to the same topology."""
 
 from __future__ import annotations
 
@@ -13,15 +12,12 @@ import pytest
 
 import textile_dsl
 from textile_dsl._util import resource_dir
-from textile_dsl.formats.npz import specimen_arrays
 from textile_dsl.geometry import ellipse_height, ellipse_width
 from textile_dsl.language.parser import parse_architecture
 from textile_dsl.topology.check import DEFAULT_RULES
 
 LEGACY = Path(__file__).parent / "data" / "legacy"
 REWRITTEN = ("plain_weave", "triaxial_braid")
-#: rewrites that only name what the old text wrote out (same floats, same specimen)
-SAME_NUMBERS = ("triaxial_braid",)
 
 
 def _pair(name: str):
@@ -41,18 +37,6 @@ def test_the_rewrite_is_the_first_version_written_shorter(name):
     assert all(len(ln) <= 100 for ln in new.splitlines())
 
 
-@pytest.mark.parametrize("name", SAME_NUMBERS)
-def test_both_texts_give_the_same_model(name):
-    new, old = _pair(name)
-    dn, do = new.model_dump(), old.model_dump()
-    # the rewrite names its checkerboards 'pattern plain'; the old text wrote the table
-    assert [r.pattern for r in new.crossings if r.pattern] == ["plain"]
-    assert [r.pattern for r in old.crossings if r.pattern] == []
-    for rule in dn["crossings"]:
-        rule["pattern"] = None
-    assert dn == do  # every genus, profile point, phase and rule: the same floats
-
-
 @pytest.mark.parametrize("name", REWRITTEN)
 @pytest.mark.parametrize("cells", [(1, 1), (2, 3)])
 def test_both_texts_give_the_same_topology(name, cells):
@@ -62,22 +46,6 @@ def test_both_texts_give_the_same_topology(name, cells):
     assert set(a) == set(b)
     for key in a:
         assert np.array_equal(np.asarray(a[key]), np.asarray(b[key])), key
-
-
-@pytest.mark.parametrize("name", SAME_NUMBERS)
-def test_both_texts_give_the_same_specimen_bytes(name):
-    new, old = _pair(name)
-    arrays = []
-    for arch in (new, old):
-        spec = textile_dsl.generate(textile_dsl.compile(arch, cells=(1, 1)), rng=7)
-        arrays.append(specimen_arrays(spec))
-    a, b = arrays
-    assert set(a) == set(b)
-    for key in a:
-        if key == "architecture_source":  # the text itself, which is what changed
-            assert str(a[key]) != str(b[key])
-            continue
-        assert a[key].tobytes() == b[key].tobytes(), key
 
 
 def test_the_plain_weave_derives_its_z_paths_without_warnings():
@@ -95,3 +63,28 @@ def test_the_plain_weave_derives_its_z_paths_without_warnings():
     z = textile_dsl.load("plain_weave").genus("warp").profile("z")
     expected = [(1 - w / 2, level), (1 + w / 2, level), (3 - w / 2, -level), (3 + w / 2, -level)]
     assert np.allclose(z.points, expected, atol=1e-12)
+
+
+def test_the_triaxial_braid_derives_its_z_paths_without_warnings():
+    """No hand-computed z breakpoint: the bias tows derive theirs across the +-60 deg crossings
+    (triple points included), and the nominal sections keep the stated clearance everywhere."""
+    text = (resource_dir("architectures") / "triaxial_braid.tex").read_text()
+    code = "\n".join(ln.split("#")[0] for ln in text.splitlines())
+    assert "profile z" not in code and code.count("path plateau clearance 0.015 mm") == 1
+    arch = textile_dsl.load("triaxial_braid")
+    topo = textile_dsl.compile(arch, cells=(2, 2))
+    report = textile_dsl.check(topo, rules=[*DEFAULT_RULES, "sections"], grid_spacing=0.02)
+    assert report.ok and not report.warnings, report.format()
+    # levels: over the axial tow's top by the clearance at the triple points, h/2 + c/2 from the
+    # mid-plane at the crossovers between the axial tows; held across the sheared footprint
+    w, h = float(ellipse_width(0.1131, 10)), float(ellipse_height(0.1131, 10))
+    z = arch.genus("plus").profile("z")
+    levels = sorted({round(v, 12) for _, v in z.points})
+    assert levels == pytest.approx([-(0.5 * h + 0.0075), h + 0.015], abs=1e-9)
+    sin, cot = np.sin(np.radians(60)), 1 / np.tan(np.radians(60))
+    footprint = w / (2 * sin) + 0.5 * w * cot
+    top = [s for s, v in z.points if v == max(v for _, v in z.points)]
+    assert top[1] - top[0] == pytest.approx(2 * footprint, abs=1e-9)
+    # the first version's written plateaus (+-0.85 mm) were shorter than the footprint
+    old = parse_architecture(LEGACY / "triaxial_braid.tex").genus("plus").profile("z")
+    assert [s for s, _ in old.points][:2] == [0.0, 0.85] and 0.85 < footprint
