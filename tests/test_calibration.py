@@ -269,7 +269,12 @@ def _tokens_outside(text, spans):
 
 @pytest.mark.parametrize(
     "name",
-    ["demo", str(Path(__file__).parent / "data/legacy/plain_weave.tex"), "triaxial_braid", "angle_interlock"],
+    [
+        "demo",
+        str(Path(__file__).parent / "data/legacy/plain_weave.tex"),
+        str(Path(__file__).parent / "data/legacy/triaxial_braid.tex"),
+        "angle_interlock",
+    ],
 )
 def test_calibrated_file_differs_only_in_the_calibrated_values(name):
     """Span-based rewrite: the token streams agree outside the calibrated values, and so do the lines."""
