@@ -9,9 +9,9 @@ its bottom (``under``) by its ``clearance``, and between crossings it follows a 
     angles the footprint is ``w_H / 2``, and a plateau takes at most :data:`PLATEAU_CAP` of the
     distance to a neighbouring crossing at a different level.  At a bias crossing (angle
     ``theta``) the footprint is ``w_H / (2 sin theta)`` (capped alike) plus its shear across the
-    own width, ``(w_G / 2) |cot theta|``, which is added whole where the neighbouring footprints
-    leave a ramp between them no steeper than :data:`BIAS_RAMP_MAX_DEG`; where they overlap, the
-    capped plateaus stay.
+    own width, ``(w_G / 2) |cot theta|``, which is added where the neighbouring footprints leave
+    room for a ramp between them, as far as that ramp stays within :data:`BIAS_RAMP_MAX_DEG`;
+    where they overlap, the capped plateaus stay.
 ``smooth``
     a cosine (half-sine) ramp between successive crossing levels, flat where they are equal.
 
