@@ -98,3 +98,105 @@ def test_the_default_directory_follows_xdg(monkeypatch, tmp_path):
     monkeypatch.delenv("TEXTILE_DSL_CACHE_DIR", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert grammar_cache.cache_dir() == tmp_path / "textile-dsl"
+
+
+# ---------------------------------------------------------------------------- syntax trees of files
+
+
+def test_every_bundled_file_loads_its_cached_tree_equal_to_a_fresh_parse(cache, monkeypatch):
+    from textile_dsl.language import parser
+
+    for name in bundled_names():
+        path = bundled_architecture(name)
+        first = parser.parse_architecture(path)  # parses, stores the tree
+        fresh = parser.parse_syntax(path.read_text(encoding="utf-8"), str(path))
+        calls = []
+        real = parser.parse_syntax
+        monkeypatch.setattr(
+            parser, "parse_syntax", lambda *a, calls=calls, real=real: calls.append(a) or real(*a)
+        )
+        cached = parser._parse_file(path.read_text(encoding="utf-8"), str(path))
+        again = parser.parse_architecture(path)
+        monkeypatch.setattr(parser, "parse_syntax", real)
+        assert calls == [], name  # both came from the cache
+        assert repr(cached) == repr(fresh), name  # every node, span and number as parsed (NaN != NaN)
+        assert again.model_dump() == first.model_dump(), name
+        assert again.source_text == first.source_text and again.source_file == first.source_file
+    entries = sorted(p.name for p in cache.iterdir() if p.name.startswith("syntax-"))
+    assert len(entries) == len(bundled_names())
+    assert all((cache / e).stat().st_mode & 0o077 == 0 for e in entries)
+
+
+def test_an_edited_file_is_parsed_again_and_a_syntax_error_is_never_stored(cache, tmp_path):
+    from textile_dsl.errors import DSLSyntaxError
+    from textile_dsl.language.parser import parse_architecture
+
+    f = tmp_path / "t.tex"
+    src = bundled_architecture("plain_weave").read_text(encoding="utf-8")
+    f.write_text(src, encoding="utf-8")
+    a = parse_architecture(f)
+    f.write_text(src.replace("textile plain_weave", "textile plain_weave_2", 1), encoding="utf-8")
+    assert parse_architecture(f).name == "plain_weave_2" and a.name == "plain_weave"
+    assert len([p for p in cache.iterdir() if p.name.startswith("syntax-")]) == 2
+    f.write_text(src.replace("{", "{ ;;", 1) + "\n}", encoding="utf-8")
+    for _ in range(2):  # raised afresh each time, with its position
+        with pytest.raises(DSLSyntaxError) as exc:
+            parse_architecture(f)
+        assert str(f) in exc.value.format()
+    assert len([p for p in cache.iterdir() if p.name.startswith("syntax-")]) == 2
+
+
+def test_text_given_as_a_string_is_not_stored(cache):
+    from textile_dsl.language.parser import parse_architecture
+
+    parse_architecture(bundled_architecture("plain_weave").read_text(encoding="utf-8"))
+    assert not list(cache.glob("syntax-*"))
+
+
+def test_a_foreign_corrupt_or_mismatched_tree_is_not_used(cache, monkeypatch):
+    from textile_dsl.language import parser
+
+    path = bundled_architecture("plain_weave")
+    text = path.read_text(encoding="utf-8")
+    good = parser.parse_architecture(path).model_dump()
+    (entry,) = [p for p in cache.iterdir() if p.name.startswith("syntax-")]
+    entry.write_bytes(b"not a pickle")
+    assert parser.parse_architecture(path).model_dump() == good
+    import pickle
+
+    other = parser.parse_syntax(bundled_architecture("angle_interlock").read_text(encoding="utf-8"))
+    entry.write_bytes(pickle.dumps(("0" * 64, other)))  # another key under this name
+    assert parser._parse_file(text, str(path)).name.text == "plain_weave"
+    os.chmod(cache, 0o777)  # a directory others can write: not read
+    entry.write_bytes(
+        pickle.dumps((grammar_cache.syntax_key(text, str(path), parser._syntax_sources()), other))
+    )
+    assert parser._parse_file(text, str(path)).name.text == "plain_weave"
+
+
+def test_the_oldest_trees_beyond_the_limit_are_removed(cache, monkeypatch, tmp_path):
+    from textile_dsl.language.parser import parse_architecture
+
+    monkeypatch.setattr(grammar_cache, "MAX_SYNTAX_ENTRIES", 2)
+    src = bundled_architecture("plain_weave").read_text(encoding="utf-8")
+    for i in range(4):
+        f = tmp_path / f"t{i}.tex"
+        f.write_text(src, encoding="utf-8")
+        parse_architecture(f)
+        os.utime(next(iter(sorted(cache.glob("syntax-*"), key=os.path.getmtime))), ns=(i, i))
+    assert len(list(cache.glob("syntax-*.pickle"))) == 2
+
+
+def test_a_second_process_does_not_import_lark(cache):
+    import subprocess
+    import sys
+
+    code = "import sys, textile_dsl; textile_dsl.load('angle_interlock'); print('lark' in sys.modules)"
+    env = {**os.environ, "TEXTILE_DSL_CACHE_DIR": str(cache)}
+    out = [
+        subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        ).stdout
+        for _ in range(2)
+    ]
+    assert out == ["True\n", "False\n"]

@@ -75,3 +75,44 @@ def test_one_shot_commands_give_the_collector_back_to_an_in_process_caller(tmp_p
     assert gc.isenabled()
     assert main(["check", "no_such_architecture"]) != 0
     assert gc.isenabled()
+
+
+BLAS_PROBE = """
+import os, sys
+from textile_dsl.cli import BLAS_THREAD_VARIABLES, main
+main(sys.argv[1:])
+import numpy  # already imported by the command
+threads = len(os.listdir("/proc/self/task"))
+print(threads, " ".join(v for v in BLAS_THREAD_VARIABLES if v in os.environ) or "-")
+"""
+
+
+def test_a_one_shot_command_imports_numpy_with_one_blas_thread_and_leaves_the_environment(tmp_path):
+    import os
+
+    import pytest
+
+    if not os.path.isdir("/proc/self/task"):
+        pytest.skip("no /proc to count threads")
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    }
+    argv = ["generate", "plain_weave", "--seed", "1", "-o", str(tmp_path / "s.npz")]
+    run = subprocess.run(
+        [sys.executable, "-c", BLAS_PROBE, *argv], env=env, capture_output=True, text=True, check=True
+    )
+    threads, variables = run.stdout.split("\n")[-2].split()
+    assert threads == "1" and variables == "-"  # no pool started; children see the user's environment
+    # the same bytes as with the user's own setting (and as the golden files, made before this)
+    env2 = {**env, "OPENBLAS_NUM_THREADS": "2"}
+    run2 = subprocess.run(
+        [sys.executable, "-c", BLAS_PROBE, *argv[:-1], str(tmp_path / "t.npz")],
+        env=env2,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert run2.stdout.split("\n")[-2].split()[1] == "OPENBLAS_NUM_THREADS"  # the user's setting is kept
+    assert (tmp_path / "s.npz").read_bytes() == (tmp_path / "t.npz").read_bytes()

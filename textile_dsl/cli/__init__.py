@@ -12,11 +12,20 @@ from __future__ import annotations
 import argparse
 import gc
 import importlib
+import os
 import sys
 
 from textile_dsl.errors import TextileError
 
-__all__ = ["main", "build_parser", "COMMANDS", "COMMAND_MODULES"]
+__all__ = [
+    "main",
+    "build_parser",
+    "single_threaded_blas",
+    "COMMANDS",
+    "COMMAND_MODULES",
+    "BLAS_SINGLE_THREADED",
+    "BLAS_THREAD_VARIABLES",
+]
 
 #: the commands, in the order ``--help`` lists them, and the module that registers each
 COMMANDS = {
@@ -40,6 +49,36 @@ COMMAND_MODULES = tuple(dict.fromkeys(COMMANDS.values()))
 #: would otherwise traverse ~120 times, about 4 % of a unit cell's CPU (issue 13); not the long
 #: runs (ensembles, calibration, homogenization) nor the language server
 GC_PAUSED = frozenset({"check", "compile", "explain", "generate", "fmt", "import-wif", "export-wif", "plot"})
+
+
+#: the one-shot commands that import numpy with one BLAS thread (:func:`single_threaded_blas`): their
+#: only BLAS calls are on matrices of a few rows (z-ordering, trial tows, small mesh products)
+BLAS_SINGLE_THREADED = GC_PAUSED - {"plot"}
+#: the environment variables that size the BLAS thread pools numpy's libraries start when numpy is
+#: imported (OpenBLAS reads them once, when it is loaded)
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def single_threaded_blas() -> bool:
+    """Import numpy with one BLAS thread, for a one-shot command of this process (issue 13).
+
+    numpy's OpenBLAS starts a pool of worker threads when it is loaded; on the project's 2-core
+    machine starting them and their spinning cost 35-50 ms CPU of a unit cell's 0.4 s (and wall
+    time when the cores are shared), while the one-shot commands make no BLAS call large enough
+    to use a second thread (small matrices in the generator's z-ordering and trial tows).  This
+    sets ``OPENBLAS_NUM_THREADS=1`` while numpy is imported and restores the environment at once,
+    so child processes and an in-process caller's later work see what they saw before.  Does
+    nothing when numpy is already imported, or when the user set any of
+    :data:`BLAS_THREAD_VARIABLES`.  Returns True when numpy was imported with one thread.
+    """
+    if "numpy" in sys.modules or any(v in os.environ for v in BLAS_THREAD_VARIABLES):
+        return False
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    try:
+        import numpy  # noqa: F401
+    finally:
+        del os.environ["OPENBLAS_NUM_THREADS"]
+    return True
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
@@ -71,6 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     paused = command in GC_PAUSED and gc.isenabled()
     if paused:
         gc.disable()
+    if command in BLAS_SINGLE_THREADED:
+        single_threaded_blas()
     try:
         return _run(build_parser(command), argv)
     finally:

@@ -1,4 +1,6 @@
-"""A per-user on-disk cache of the built lark parser, so that a process loads it instead of building it.
+"""A per-user on-disk cache of the built lark parser and of files' syntax trees (issue 13).
+
+The parser: a process loads it instead of building it.
 
 Building the LALR tables from ``textile.lark`` costs 0.2-0.5 s of CPU in every process
 (more when ``interegular`` is installed: lark then checks every pair of terminals for
@@ -13,6 +15,16 @@ from a directory that the current user owns and that nobody else can write to, a
 only if the file itself is owned by the user; it is written to a temporary name and
 renamed into place, so concurrent processes never see a partial file.
 
+Syntax trees (:func:`cached_syntax`): parsing a file with lark (20 kB of the bundled angle
+interlock: 3 500 tokens, 10 000 reductions) costs more than every other step of a unit cell's
+start-up but numpy's import, and a user runs the same file again and again (seeds, cell counts,
+outputs).  So the syntax tree of a file that parsed is stored, pickled, under a SHA-256 of the file
+name, its text, and the text of everything that shapes the tree (the grammar, the syntax nodes'
+and the tree builder's modules, lark's version); a later process that reads the same text unpickles
+the tree instead of importing lark and parsing.  Only trees of files that parsed are stored (a
+syntax error is raised afresh each time, with its message), before any semantic check has touched
+them; at most :data:`MAX_SYNTAX_ENTRIES` are kept, the oldest removed first.
+
 The directory is ``$TEXTILE_DSL_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/textile-dsl``,
 else ``~/.cache/textile-dsl``; ``TEXTILE_DSL_CACHE_DIR=`` (empty) turns the cache off.
 """
@@ -21,16 +33,22 @@ from __future__ import annotations
 
 import hashlib
 import os
+import pickle
 import stat
 import sys
 import tempfile
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
-__all__ = ["cache_dir", "cache_key", "cached_lark"]
+__all__ = ["cache_dir", "cache_key", "cached_lark", "syntax_key", "cached_syntax", "MAX_SYNTAX_ENTRIES"]
 
 #: bumped when the layout of the cache file changes
 _FORMAT = "1"
+#: the most syntax trees kept in the cache directory (ours: a few MB at the bundled files' size)
+MAX_SYNTAX_ENTRIES = 256
+
+T = TypeVar("T")
 
 
 def cache_dir() -> Path | None:
@@ -98,9 +116,9 @@ def _private_dir(path: Path, *, create: bool) -> bool:
     return not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
 
 
-def _load(path: Path):
-    from lark import Lark
-
+def _load(path: Path, read: Callable[[Any], Any] | None = None):
+    """``read(f)`` of the file at ``path`` (lark's ``Lark.load`` by default) when the file is the
+    user's own and nobody else can write to it, else None; None for a missing or unreadable file."""
     try:
         with open(path, "rb") as f:
             st = os.fstat(f.fileno())
@@ -108,19 +126,28 @@ def _load(path: Path):
                 return None
             if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
                 return None
-            return Lark.load(f)
+            if read is None:
+                from lark import Lark
+
+                return Lark.load(f)
+            return read(f)
     except FileNotFoundError:
         return None
     except Exception:  # a corrupt or foreign file: build afresh (and overwrite it)
         return None
 
 
-def _save(parser, directory: Path, path: Path) -> None:
+def _save(parser, directory: Path, path: Path, write: Callable[[Any, Any], None] | None = None) -> None:
+    """Write ``parser`` with ``write(parser, f)`` (lark's ``save`` by default) to a temporary file
+    of ``directory`` and rename it to ``path``; any failure leaves no file behind."""
     tmp = None
     try:
         fd, tmp = tempfile.mkstemp(dir=directory, prefix=".grammar-", suffix=".tmp")
         with os.fdopen(fd, "wb") as f:
-            parser.save(f)
+            if write is None:
+                parser.save(f)
+            else:
+                write(parser, f)
         os.replace(tmp, path)
         tmp = None
     except Exception:  # read-only, full or vanished directory: the cache is optional
@@ -163,3 +190,95 @@ def cached_lark(grammar: str, **options: Any):
             path = directory / f"grammar-{cache_key(grammar, options)[:32]}.lark.pickle"
         _save(parser, directory, path)
     return parser
+
+
+def syntax_key(text: str, filename: str, sources: Iterable[Path]) -> str | None:
+    """Hex SHA-256 of everything a file's syntax tree depends on, or None when a source is unreadable.
+
+    ``sources`` are the files whose text shapes the tree (grammar, node classes, tree builder);
+    lark's version is part of the key too, read from its package without importing it.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> src = [Path(__file__)]
+    >>> a = syntax_key("textile t {}", "t.tex", src)
+    >>> a == syntax_key("textile t {}", "t.tex", src), a == syntax_key("textile u {}", "t.tex", src)
+    (True, False)
+    >>> a == syntax_key("textile t {}", "u.tex", src)
+    False
+    """
+    import importlib.util
+
+    h = hashlib.sha256()
+    for part in (_FORMAT, "syntax", "{}.{}".format(*sys.version_info[:2]), filename, text):
+        h.update(part.encode("utf-8", "surrogatepass") + b"\0")
+    try:
+        spec = importlib.util.find_spec("lark")
+        origin = spec.origin if spec is not None else None
+        for p in [*sources, *([Path(origin)] if origin else [])]:  # lark's __init__ holds its version
+            h.update(Path(p).read_bytes() + b"\0")
+    except (OSError, ValueError, ImportError):  # no source to key on (a frozen build): do not cache
+        return None
+    return h.hexdigest()
+
+
+def _prune(directory: Path, keep: int) -> None:
+    """Remove the oldest syntax trees of ``directory`` beyond ``keep`` (errors ignored)."""
+    try:
+        entries = [(e.stat().st_mtime_ns, e) for e in directory.glob("syntax-*.pickle")]
+    except OSError:
+        return
+    if len(entries) <= keep:
+        return
+    entries.sort(key=lambda t: (t[0], t[1].name))
+    for _, e in entries[: len(entries) - keep]:
+        try:
+            e.unlink()
+        except OSError:
+            pass
+
+
+def cached_syntax(text: str, filename: str, parse: Callable[[str, str], T], sources: Iterable[Path]) -> T:
+    """``parse(text, filename)``, unpickled from the per-user cache when an earlier process parsed it.
+
+    A tree is stored only when ``parse`` returns (its exceptions propagate unchanged), and before
+    the caller sees it, so the cache holds what ``parse`` made and a caller may modify the tree it
+    gets.  The entry holds its own full key, so that a truncated file name never yields another
+    file's tree.
+
+    Notes
+    -----
+    O(length of the text and the sources): a hash, and one file read (or a parse and one write).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from pathlib import Path
+    >>> old = os.environ.get("TEXTILE_DSL_CACHE_DIR")
+    >>> os.environ["TEXTILE_DSL_CACHE_DIR"] = d = tempfile.mkdtemp()
+    >>> calls = []
+    >>> def parse(text, name):
+    ...     calls.append(name)
+    ...     return text.split()
+    >>> src = [Path(__file__)]
+    >>> cached_syntax("a b", "f.tex", parse, src), cached_syntax("a b", "f.tex", parse, src), calls
+    (['a', 'b'], ['a', 'b'], ['f.tex'])
+    >>> _ = os.environ.pop("TEXTILE_DSL_CACHE_DIR") if old is None else os.environ.update(TEXTILE_DSL_CACHE_DIR=old)
+    """
+    directory = cache_dir()
+    key = syntax_key(text, filename, sources) if directory is not None else None
+    if directory is None or key is None:
+        return parse(text, filename)
+    path = directory / f"syntax-{key[:32]}.pickle"
+    if _private_dir(directory, create=False):
+        entry = _load(path, pickle.load)
+        if isinstance(entry, tuple) and len(entry) == 2 and entry[0] == key:
+            return entry[1]
+    tree = parse(text, filename)
+    if _private_dir(directory, create=True):
+        _save(
+            (key, tree), directory, path, lambda obj, f: pickle.dump(obj, f, protocol=pickle.HIGHEST_PROTOCOL)
+        )
+        _prune(directory, MAX_SYNTAX_ENTRIES)
+    return tree

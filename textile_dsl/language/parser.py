@@ -16,15 +16,23 @@ import functools
 import os
 import re
 from pathlib import Path
-
-from lark import Lark, Token, Tree
-from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+from typing import TYPE_CHECKING
 
 from textile_dsl._util import bundled_architecture, bundled_names, resource_dir
 from textile_dsl.errors import DSLError, DSLSyntaxError, SourceSpan
 from textile_dsl.language import ast
-from textile_dsl.language.grammar_cache import cached_lark
+from textile_dsl.language.grammar_cache import cached_lark, cached_syntax
 from textile_dsl.language.validate import build_architecture
+
+if TYPE_CHECKING:
+    from lark import Lark, Token, Tree
+    from lark.exceptions import (
+        LarkError,
+        UnexpectedCharacters,
+        UnexpectedEOF,
+        UnexpectedInput,
+        UnexpectedToken,
+    )
 
 __all__ = [
     "parse_architecture",
@@ -150,6 +158,20 @@ def grammar_path() -> Path:
     return resource_dir("grammar") / "textile.lark"
 
 
+def _bind_lark() -> None:
+    """Bind lark's names in this module, on the first parse: lark is imported only when a file is
+    parsed, not when its syntax tree comes from the cache (:func:`_parse_file`; issue 13)."""
+    global Lark, Token, Tree, LarkError, UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+    from lark import Lark, Token, Tree
+    from lark.exceptions import (
+        LarkError,
+        UnexpectedCharacters,
+        UnexpectedEOF,
+        UnexpectedInput,
+        UnexpectedToken,
+    )
+
+
 @functools.cache
 def get_lark(strict: bool = False) -> Lark:
     """The LALR parser for the language, built once per ``strict`` flag.
@@ -157,6 +179,7 @@ def get_lark(strict: bool = False) -> Lark:
     ``strict=True`` makes lark refuse shift/reduce conflicts and terminal
     collisions (needs the ``interegular`` package); the tests build it that way.
     """
+    _bind_lark()
     text = grammar_path().read_text(encoding="utf-8")
     options = {"parser": "lalr", "lexer": "basic", "propagate_positions": True, "maybe_placeholders": False}
     if strict:  # the tests' check of conflicts and collisions: always built, never cached
@@ -284,7 +307,7 @@ def parse_syntax(text: str, filename: str = "<string>") -> ast.TextileNode:
             hint="a .tex file holds one textile, e.g. 'textile plain_weave { cell 4 mm x 4 mm ... }'",
             source=text,
         )
-    lark = get_lark()
+    lark = get_lark()  # binds lark's names (_bind_lark)
     try:
         tree = lark.parse(text)
     except UnexpectedInput as exc:
@@ -966,7 +989,25 @@ def parse_architecture(path_or_text, filename: str | None = None):
     Cost is linear in the file length plus the size of the crossing tables.
     """
     text, name = read_source(path_or_text, filename)
-    return architecture_from_syntax(parse_syntax(text, name), path=_source_path(path_or_text))
+    path = _source_path(path_or_text)
+    tree = parse_syntax(text, name) if path is None else _parse_file(text, name)
+    return architecture_from_syntax(tree, path=path)
+
+
+def _syntax_sources() -> tuple[Path, ...]:
+    """The files whose text shapes a syntax tree: the grammar, the node classes, this builder."""
+    return (grammar_path(), Path(ast.__file__), Path(__file__))
+
+
+def _parse_file(text: str, name: str) -> ast.TextileNode:
+    """:func:`parse_syntax` of a file's text, through the per-user cache of syntax trees.
+
+    A file run again (another seed, cell count or output) is not parsed again: its tree is
+    unpickled, and lark is not even imported (language/grammar_cache.py, :func:`cached_syntax`).
+    Source text given as a string (:func:`~textile_dsl.api.loads`, the language server) is parsed
+    every time.
+    """
+    return cached_syntax(text, name, parse_syntax, _syntax_sources())
 
 
 def architecture_from_syntax(tree: ast.TextileNode, *, path: Path | None = None):
@@ -1001,4 +1042,4 @@ def _source_path(path_or_text) -> Path | None:
 def _load_used(path: Path, chain: tuple[str, ...]):
     """Read, parse and check a file used by ``ply ... use`` (errors name that file)."""
     text, name = read_source(path)
-    return build_architecture(parse_syntax(text, name), loader=_load_used, chain=chain, directory=path.parent)
+    return build_architecture(_parse_file(text, name), loader=_load_used, chain=chain, directory=path.parent)
