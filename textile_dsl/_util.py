@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import re
-import secrets
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -55,7 +54,8 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None) -> Iterator[
     # O_EXCL on a random name, mode 0o666: the file gets the permissions a plain open() would
     # (the process umask applies), without reading or changing the umask
     while True:
-        tmp_path = dest.parent / f".{dest.name}.{secrets.token_hex(6)}.tmp{sfx}"
+        # os.urandom(6).hex() is secrets.token_hex(6), without importing secrets (~3 ms; issue 13)
+        tmp_path = dest.parent / f".{dest.name}.{os.urandom(6).hex()}.tmp{sfx}"
         try:
             os.close(os.open(tmp_path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
             break

@@ -239,11 +239,11 @@ def handler(args) -> int:
     finally:
         if bar is not None:
             bar.close()
-    from textile_dsl.export.conformal import ConformalModel
-
+    # a conformal model exists only if a writer imported its module: not imported for the others
+    conformal = sys.modules.get("textile_dsl.export.conformal")
     extra = ""
     for res in write_specimens(outputs, spec, per_output):  # all or nothing
-        if not extra and isinstance(res, ConformalModel):
+        if not extra and conformal is not None and isinstance(res, conformal.ConformalModel):
             st_c = res.stats
             extra = (
                 f"; conformal model {st_c['elements']} wedges ({st_c['pyramids']} pyramids, "

@@ -72,7 +72,7 @@ class NominalTows:
         m, s = np.broadcast_arrays(np.asarray(m), np.asarray(s, float))
         out = np.zeros(s.shape)
         g = self.t.genus[m]
-        for gi in np.unique(g):
+        for gi in np.flatnonzero(np.bincount(g.ravel())):  # np.unique(g) of genus indices >= 0
             sel = g == gi
             out[sel] = self.prof[gi][variable](s[sel] - self.t.tow_phase[m[sel]])
         return out

@@ -74,7 +74,7 @@ def check_stacking(T: NominalTows, report: CheckReport, spacing: float | None) -
     pts, start, cnt = pts[sel], start[sel], cnt[sel]
     n_sets = 0
     seen: set[frozenset[int]] = set()
-    for c in np.unique(cnt):
+    for c in np.flatnonzero(np.bincount(cnt)):  # np.unique(cnt) of counts >= 3, without a sort
         # all multiply covered points with c tows: an (P, c) table of sorted tow indices
         rows = cnt == c
         P = start[rows][:, None] + np.arange(c)[None, :]
