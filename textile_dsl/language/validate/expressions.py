@@ -215,10 +215,10 @@ def _quantities(node, out: list[ast.Quantity]) -> None:
         for n in node:
             _quantities(n, out)
         return
-    if dataclasses.is_dataclass(node) and not isinstance(node, (ast.LetStmt, ast.Expr, type)):
-        for f in dataclasses.fields(node):
-            if f.name != "span":
-                _quantities(getattr(node, f.name), out)
+    if isinstance(node, ast.Node) and not isinstance(node, (ast.LetStmt, ast.Expr)):
+        for f in ast.node_fields(node):
+            if f != "span":
+                _quantities(getattr(node, f), out)
 
 
 def _name_entries(node, env: dict[str, Value], later: dict[str, ast.LetStmt]) -> None:
@@ -237,10 +237,10 @@ def _name_entries(node, env: dict[str, Value], later: dict[str, ast.LetStmt]) ->
         for n in node:
             _name_entries(n, env, later)
         return
-    if dataclasses.is_dataclass(node) and not isinstance(node, (ast.LetStmt, ast.Expr, ast.Quantity, type)):
-        for f in dataclasses.fields(node):
-            if f.name != "span":
-                _name_entries(getattr(node, f.name), env, later)
+    if isinstance(node, ast.Node) and not isinstance(node, (ast.LetStmt, ast.Expr, ast.Quantity)):
+        for f in ast.node_fields(node):
+            if f != "span":
+                _name_entries(getattr(node, f), env, later)
 
 
 def _store(ctx: CheckContext, q: ast.Quantity, v: Value) -> None:
@@ -404,8 +404,8 @@ def _failed_ref(e: ast.Expr, env: dict[str, Value], later: dict[str, ast.LetStmt
         if e.name.text not in env and st is not None and st.value.failed:
             return st.value
         return None
-    for f in dataclasses.fields(e):
-        sub = getattr(e, f.name)
+    for f in ast.node_fields(e):
+        sub = getattr(e, f)
         if isinstance(sub, ast.Expr):
             found = _failed_ref(sub, env, later)
             if found is not None:

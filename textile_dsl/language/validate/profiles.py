@@ -14,7 +14,6 @@ Examples
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any, cast
 
 from textile_dsl.language import ast
@@ -161,7 +160,7 @@ def check_profile_pair(
     target = _curve(ctx, st, period)
     if st.input is None:
         return target, None
-    shadow = dataclasses.replace(st, points=st.input.points, constant=st.input.constant, input=None)
+    shadow = ast.replace(st, points=st.input.points, constant=st.input.constant, input=None)
     given = _curve(ctx, shadow, period, " input")
     if given is not None:
         given.span = st.input.span
