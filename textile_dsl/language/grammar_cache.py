@@ -45,8 +45,8 @@ __all__ = ["cache_dir", "cache_key", "cached_lark", "syntax_key", "cached_syntax
 
 #: bumped when the layout of the cache file changes
 _FORMAT = "1"
-#: the most syntax trees kept in the cache directory (ours: a few MB at the bundled files' size)
-MAX_SYNTAX_ENTRIES = 256
+#: the most syntax trees kept in the cache directory (ours: at most about 12 MB at the bundled files' size)
+MAX_SYNTAX_ENTRIES = 64
 
 T = TypeVar("T")
 
