@@ -16,34 +16,9 @@ import numpy as np
 
 from textile_dsl.topology.check.nominal import NominalTows, footprints, grid_spacing
 from textile_dsl.topology.check.report import CheckReport, Finding
-from textile_dsl.topology.cycles import on_cycle
+from textile_dsl.topology.cycles import on_cycle, unique_rows
 
 __all__ = ["check_stacking"]
-
-
-def _unique_rows(rows: np.ndarray, base: int) -> tuple[np.ndarray, np.ndarray]:
-    """``np.unique(rows, axis=0, return_inverse=True)`` for rows of integers in ``[0, base)``.
-
-    When a row fits one int64 as base-``base`` digits (first column most significant, so
-    the order of the codes is the rows' lexicographic order), the 1-D unique of the codes
-    gives the same sets in the same order, much faster than sorting rows as records.
-
-    Examples
-    --------
-    >>> rows = np.array([[2, 3], [0, 1], [2, 3], [0, 2]])
-    >>> sets, inv = _unique_rows(rows, 4)
-    >>> sets.tolist(), inv.tolist()
-    ([[0, 1], [0, 2], [2, 3]], [2, 0, 2, 1])
-    """
-    c = rows.shape[1]
-    if base < 2 or c * np.log2(base) >= 62:
-        sets, inverse = np.unique(rows, axis=0, return_inverse=True)
-        return sets, inverse.reshape(-1)
-    code = np.zeros(len(rows), np.int64)
-    for col in range(c):
-        code = code * base + rows[:, col]
-    u, first, inverse = np.unique(code, return_index=True, return_inverse=True)
-    return rows[first], inverse.reshape(-1)
 
 
 def check_stacking(T: NominalTows, report: CheckReport, spacing: float | None) -> None:
@@ -78,7 +53,7 @@ def check_stacking(T: NominalTows, report: CheckReport, spacing: float | None) -
         # all multiply covered points with c tows: an (P, c) table of sorted tow indices
         rows = cnt == c
         P = start[rows][:, None] + np.arange(c)[None, :]
-        sets, inverse = _unique_rows(tw[P], t.n_tows)
+        sets, inverse = unique_rows(tw[P], t.n_tows)
         n_sets += len(sets)
         above = np.asarray(t.oz_pairs(sets[:, :, None], sets[:, None, :])) > 0
         cyclic = on_cycle(above).any(axis=1)
