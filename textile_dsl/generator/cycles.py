@@ -10,25 +10,32 @@ discretised ellipses, so each cyclic point is resolved geometrically: the thinne
 of the cycle whose record is at an edge of its section gives up the point (the record is
 dropped, the section stays contiguous), and that section is dilated uniformly in z about
 its mid-surface so that its area is unchanged.  Repeated until no point has a cycle.
-Cycles are found with :func:`textile_dsl.topology.cycles.on_cycle` (the transitive closure
-of the (P, k, k) "above" matrices of each batch of k-tow points, k >= 3), the test the
-topology checker's rule "stacking" applies to the nominal footprints: the same question
-asked of the records, whose zero-length abutment markers are left out of the relation.
+
+The points that can hold a cycle are found first, with
+:func:`textile_dsl.topology.cycles.cyclic_sets` (one test per distinct set of cohabiting tows,
+not per point: the 96 mm angle-interlock panel has about 8 * 10^5 points of three to five
+tows but fewer than 10^4 distinct sets); only those points are then examined member by member
+with :func:`~textile_dsl.topology.cycles.on_cycle` (the transitive closure of their "above"
+matrices), the test the topology checker's rule "stacking" applies to the nominal footprints:
+the same question asked of the records, whose zero-length abutment markers are left out of
+the relation.  Removing records cannot create a cycle, so every later pass looks only at the
+points that were cyclic in the pass before.
 
 Notes
 -----
-O(sum over points with k >= 3 of k^3 log k); only sections that lose a record are touched.
+O(sum over points with k >= 3 of k log k) to find the candidate points, plus O(k^3 log k) for
+each candidate and O(S + removed records) for the section bookkeeping; a pass that removes
+records also copies the records (the subset) and regroups them (one argsort).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from textile_dsl._util import segment_offsets
 from textile_dsl.generator.discretize import Records
 from textile_dsl.generator.zorder import group_points, size_classes
 from textile_dsl.geometry import Z_TOL
-from textile_dsl.topology.cycles import on_cycle
+from textile_dsl.topology.cycles import cyclic_sets, on_cycle
 
 __all__ = ["break_cycles", "count_cyclic", "MAX_PASSES"]
 
@@ -36,6 +43,60 @@ __all__ = ["break_cycles", "count_cyclic", "MAX_PASSES"]
 MAX_PASSES = 8
 #: points per block of the (P, k, k) cycle search (bounds its temporaries)
 _BLOCK = 32768
+
+
+def _point_ids(rec: Records, ny: int) -> np.ndarray:
+    """Grid point id ``i * ny + j`` (int64) of every record, without full-length temporaries."""
+    key = rec.i.astype(np.int64)
+    key *= ny
+    key += rec.j
+    return key
+
+
+def _candidate_rows(rec: Records, Oz, groups, points=None):
+    """Yield (k, I): the record indices (P, k) of the points whose tows may hold an O^(z) cycle.
+
+    ``points`` (indices into the grouping's points) restricts the search to those points;
+    otherwise every point of three or more records whose set of tows is cyclic
+    (:func:`~textile_dsl.topology.cycles.cyclic_sets`) is yielded.  Rows are the grouping's
+    order of each point's records, as :func:`~.zorder.size_classes` gives them.
+    """
+    order, starts, sizes = groups
+    if points is None:
+        n_tows = int(Oz.shape[0])
+        for k, I in size_classes(order, starts, sizes, kmin=3):
+            cyc = cyclic_sets(rec.tow[I], Oz, n_tows)
+            if cyc.any():
+                yield k, I[cyc]
+        return
+    for k in np.unique(sizes[points]):
+        k = int(k)
+        if k < 3:
+            continue
+        pk = points[sizes[points] == k]
+        yield k, order[starts[pk][:, None] + np.arange(k, dtype=starts.dtype)]
+
+
+def _section_areas(rec: Records, secs: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """``rec.section_area()[secs]`` computed over the records of ``secs`` only (same bits).
+
+    ``secs``: sorted distinct section indices; ``start``: ``rec.sec_start``.  Each section is
+    summed by one ``np.add.reduceat`` segment of its own records, as in ``section_area``.
+    """
+    out = np.zeros(len(secs))
+    cnt = rec.sec_count[secs]
+    nz = cnt > 0
+    if nz.any():
+        s, c = start[secs][nz], cnt[nz]
+        idx = _record_ranges(s, c)
+        t = rec.zhi[idx] - rec.zlo[idx]
+        out[nz] = np.add.reduceat(t, np.cumsum(c) - c)
+    return out * rec.sec_dc[secs] * rec.sec_nperp[secs]
+
+
+def _record_ranges(start: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """Indices of the records ``start[n] : start[n] + count[n]`` of each n, concatenated."""
+    return np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
 
 
 def break_cycles(rec: Records, Oz, ny: int):
@@ -52,22 +113,28 @@ def break_cycles(rec: Records, Oz, ny: int):
         (one grouping of the records serves cycles, z-ordering, smoothing and verification).
     """
     info: dict = {"cycle_points": 0, "cycle_records_removed": 0, "cycle_unresolved": 0}
-    groups = None
+    key = _point_ids(rec, ny)
+    groups = group_points(key)
+    cyclic_keys = np.zeros(0, np.int64)  # grid point ids of the points cyclic in the previous pass
     for p in range(MAX_PASSES):
-        key = rec.i.astype(np.int64) * ny + rec.j
-        order, starts, sizes = groups = group_points(key)
-        if not np.any(sizes >= 3):
-            break
+        order, starts, sizes = groups
+        if p == 0:
+            points = None
+        else:  # only points cyclic in the previous pass can be cyclic now (records were only removed)
+            pkeys = key[order[starts]]
+            points = np.searchsorted(pkeys, cyclic_keys)
         sec_start = rec.sec_start
         drops: list[np.ndarray] = []
+        still: list[np.ndarray] = []
         unresolved = 0
-        for _k, I_all in size_classes(order, starts, sizes, kmin=3):
+        for _k, I_all in _candidate_rows(rec, Oz, groups, points):
             for b0 in range(0, len(I_all), _BLOCK):  # blocks of points: bounded (P, k, k) temporaries
                 I = I_all[b0 : b0 + _BLOCK]
                 T = rec.tow[I]
                 O = Oz[T[:, :, None], T[:, None, :]]
                 thick_I = rec.zhi[I] - rec.zlo[I]
                 cyc = on_cycle(O == 1)
+                still.append(key[I[cyc.any(axis=1), 0]])
                 # a cycle of zero-length records only is satisfied by putting them at one z (each
                 # touches the next); one with a member of positive length can never be
                 bad = (cyc & (thick_I > Z_TOL)).any(axis=1)
@@ -86,58 +153,71 @@ def break_cycles(rec: Records, Oz, ny: int):
                     info["cycle_points"] += int(bad.sum())
                 unresolved += int((~ok).sum())
                 drops.append(Ib[np.arange(len(Ib)), best][ok])
+        cyclic_keys = np.sort(np.concatenate(still)) if still else np.zeros(0, np.int64)
         drop = np.unique(np.concatenate(drops)) if drops else np.zeros(0, np.int64)
         if len(drop) == 0:
             info["cycle_unresolved"] = unresolved
             break
-        # a section may lose both edge records in one pass; at least one record always stays
-        rs = rec.rec_sec
-        pos = segment_offsets(rec.sec_count)
-        keep = np.ones(len(rs), bool)
-        keep[drop] = False
+        # a section may lose both edge records in one pass; at least one record always stays.
+        # Bookkeeping over the sections that lose records only (the same integers as counting
+        # every record's section, which a removal of a few records does not need)
         S = len(rec.sec_count)
-        kept = np.bincount(rs, weights=keep, minlength=S)
+        sd = np.searchsorted(sec_start, drop, side="right") - 1  # section of each dropped record
+        kept = rec.sec_count - np.bincount(sd, minlength=S)
         # restore: never empty a section of material here (a section of zero-length records
         # only, e.g. a lone abutment marker, carries no area and may go)
-        lost_all = (kept == 0) & (rec.sec_count > 0) & (rec.section_area() > 0)
-        if lost_all.any():
-            keep[drop[lost_all[rs[drop]]]] = True
+        emptied = np.unique(sd[(kept[sd] == 0) & (rec.sec_count[sd] > 0)])
+        if len(emptied):
+            lost = np.zeros(S, bool)
+            lost[emptied[_section_areas(rec, emptied, sec_start) > 0]] = True
+            back = lost[sd]
+            drop, sd = drop[~back], sd[~back]
         dropped_first = np.zeros(S, bool)
-        dropped_first[rs[~keep & (pos == 0)]] = True
-        new_count = np.bincount(rs, weights=keep, minlength=S).astype(np.int64)
+        dropped_first[sd[drop == sec_start[sd]]] = True
+        new_count = rec.sec_count - np.bincount(sd, minlength=S)
         new_col0 = np.where(dropped_first, rec.sec_col0 + 1, rec.sec_col0)
-        info["cycle_records_removed"] += int((~keep).sum())
-        touched = np.zeros(S, bool)
-        touched[rs[~keep]] = True
+        info["cycle_records_removed"] += len(drop)
+        keep = np.ones(len(rec.tow), bool)
+        keep[drop] = False
+        touched = np.unique(sd)
         rec = rec.subset(keep, new_col0, new_count)
-        groups = None  # the records changed: group them again
-        # uniform dilation of the touched sections back to their target areas
-        cur = rec.section_area()
-        fac = np.ones(S)
-        okf = touched & (cur > 0)
-        fac[okf] = rec.sec_area[okf] / cur[okf]
-        rs2 = rec.rec_sec
-        f = fac[rs2]
-        mid = 0.5 * (rec.zlo + rec.zhi)
-        half = 0.5 * (rec.zhi - rec.zlo) * f
-        rec.zlo, rec.zhi = mid - half, mid + half
-    else:  # out of passes: count the points still cyclic (left to the z-ordering, reported there)
-        info["cycle_unresolved"] = count_cyclic(rec, Oz, ny)
-    if groups is None:
-        key = rec.i.astype(np.int64) * ny + rec.j
+        del keep
+        # uniform dilation of the touched sections back to their target areas, about each record's
+        # mid-point: zlo, zhi = mid -/+ 0.5 (zhi - zlo) f, f = 1 outside the touched sections (the
+        # expression is evaluated for every record, as the bits of mid -/+ half need)
+        new_start = rec.sec_start
+        cur = _section_areas(rec, touched, new_start)
+        okf = cur > 0
+        ts = touched[okf]
+        fac = rec.sec_area[ts] / cur[okf]
+        zlo, zhi = rec.zlo, rec.zhi  # fresh arrays of the subset: updated in place
+        half = np.subtract(zhi, zlo)
+        half *= 0.5
+        r = _record_ranges(new_start[ts], rec.sec_count[ts])
+        half[r] *= np.repeat(fac, rec.sec_count[ts])
+        np.add(zlo, zhi, out=zhi)
+        zhi *= 0.5  # zhi now holds the mid-points
+        np.subtract(zhi, half, out=zlo)
+        np.add(zhi, half, out=zhi)
+        del half
+        key = _point_ids(rec, ny)
         groups = group_points(key)
+    else:  # out of passes: count the points still cyclic (left to the z-ordering, reported there)
+        info["cycle_unresolved"] = count_cyclic(rec, Oz, ny, groups=groups)
     info["groups"] = (key, groups)
     return rec, info
 
 
-def count_cyclic(rec: Records, Oz, ny: int) -> int:
-    """Number of grid points with an O^(z) cycle through a record of positive length."""
-    key = rec.i.astype(np.int64) * ny + rec.j
-    order, starts, sizes = group_points(key)
-    thick = rec.zhi - rec.zlo
+def count_cyclic(rec: Records, Oz, ny: int, groups=None) -> int:
+    """Number of grid points with an O^(z) cycle through a record of positive length.
+
+    ``groups``: :func:`~.zorder.group_points` of the records' grid point ids, if known.
+    """
+    if groups is None:
+        groups = group_points(_point_ids(rec, ny))
     n = 0
-    for _k, I in size_classes(order, starts, sizes, kmin=3):
+    for _k, I in _candidate_rows(rec, Oz, groups):
         T = rec.tow[I]
         cyc = on_cycle(Oz[T[:, :, None], T[:, None, :]] == 1)
-        n += int((cyc & (thick[I] > Z_TOL)).any(axis=1).sum())
+        n += int((cyc & ((rec.zhi[I] - rec.zlo[I]) > Z_TOL)).any(axis=1).sum())
     return n
