@@ -1,8 +1,9 @@
-"""Cycle breaking at grid points against an exhaustive per-point reference (issue 13).
+"""Cycle breaking and verification at grid points against exhaustive per-point references (issue 13).
 
 The cycle breaking tests only the distinct sets of cohabiting tows (``cyclic_sets``) and, after a
-pass that removed records, only the points that were cyclic before.  Here it is compared with the
-exhaustive computation on the records of every bundled architecture, under random O^(z) tables
+pass that removed records, only the points that were cyclic before; the verification counts its
+pairs in blocks of points without building the pair table.  Here both are compared with the
+exhaustive computations on the records of every bundled architecture, under random O^(z) tables
 that make cycles at many points.
 """
 
@@ -15,6 +16,7 @@ from textile_dsl._util import bundled_names
 from textile_dsl.api import load
 from textile_dsl.generator import cycles as cycles_mod
 from textile_dsl.generator import generate
+from textile_dsl.generator.verify import check_occupancy
 from textile_dsl.geometry import Z_TOL
 from textile_dsl.topology.compiler import compile_topology
 from textile_dsl.topology.cycles import on_cycle
@@ -108,3 +110,25 @@ def test_break_cycles_resolves_what_the_exhaustive_search_finds(records, passes,
 
 def _offsets(counts):
     return np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+
+
+@pytest.mark.parametrize("name", bundled_names())
+def test_verification_counts_without_pairs_are_those_of_the_pair_table(name):
+    topo = compile_topology(load(name), cells=(2, 1))
+    spec = generate(topo, rng=7, keep_trial=True)
+    genus = np.asarray(topo.genus)
+    rng = np.random.default_rng(len(spec.occ.tow))
+    fields = ("overlaps", "order_errors", "same_genus_overlaps", "zero_length_errors", "cohabited_pairs")
+    for occ, shake in [(spec.occ, 0.0), (spec.trial, 0.0), (spec.occ, 0.05)]:
+        d = rng.normal(0.0, shake, len(occ.zlo))
+        lo, hi = occ.zlo + d, occ.zhi + d
+        z = rng.random(len(hi)) < (0.1 if shake else 0.0)  # and some records of zero length
+        hi[z] = lo[z]
+        args = (occ.tow, occ.i, occ.j, lo, hi, topo.Oz, genus, len(spec.y))
+        full = check_occupancy(*args)
+        counts = check_occupancy(*args, pairs=False)
+        assert counts.pairs is None
+        assert [getattr(counts, f) for f in fields] == [getattr(full, f) for f in fields]
+        assert full.overlaps == int(full.pairs.overlapping.sum())
+        if shake:
+            assert counts.overlaps > 0 and counts.order_errors > 0 and counts.zero_length_errors > 0

@@ -229,7 +229,9 @@ def generate(
     report("smoothing", t)
     # 6. verification and contacts
     t = time.perf_counter()
-    chk = check_occupancy(rec.tow, rec.i, rec.j, rec.zlo, rec.zhi, Oz, genus, g.ny, groups=groups)
+    chk = check_occupancy(
+        rec.tow, rec.i, rec.j, rec.zlo, rec.zhi, Oz, genus, g.ny, groups=groups, pairs=False
+    )
     if chk.overlaps:
         raise GeneratorError(
             f"internal error: {chk.overlaps} interpenetrating record pairs remain after the corrections"

@@ -7,9 +7,13 @@ pairs that violate O^(z) by more than ``tol`` (Eq. 6), and the same-genus pairs 
 Every record is checked, zero-length ones included (abutment markers, sections squeezed to a
 point): a record is its tow's boundary at the point and may not contradict O^(z).
 
+With ``pairs=False`` (what the generator asks) only the counts are made: the pairs of each
+point size k are taken in blocks of points from (P, k) tables of the points' records, so neither
+a table of all pairs nor its per-pair gathers from the full record arrays are built.
+
 Notes
 -----
-One sort of all records, then (P, k, k) pair matrices per point size k: O(sum k^2).
+One grouping of all records (the caller's, or one sort), then O(sum k^2) pair tests.
 """
 
 from __future__ import annotations
@@ -22,6 +26,9 @@ from textile_dsl.generator.zorder import group_points, size_classes
 from textile_dsl.geometry import Z_TOL
 
 __all__ = ["check_occupancy", "point_pairs", "OccupancyCheck", "PairFlags"]
+
+#: points per block of the counting pass (bounds its (k, P) temporaries)
+_BLOCK = 65536
 
 
 @dataclass(frozen=True)
@@ -65,8 +72,8 @@ class OccupancyCheck:
         The overlapping pairs of same-genus tows.
     cohabited_pairs : int
         All record pairs sharing a point.
-    pairs : PairFlags
-        The pairs themselves, with their flags.
+    pairs : PairFlags or None
+        The pairs themselves, with their flags (None when not asked for).
     """
 
     overlaps: int
@@ -74,7 +81,7 @@ class OccupancyCheck:
     same_genus_overlaps: int
     zero_length_errors: int
     cohabited_pairs: int
-    pairs: PairFlags
+    pairs: PairFlags | None
 
 
 def point_pairs(tow, i, j, ny, groups=None):
@@ -94,23 +101,93 @@ def point_pairs(tow, i, j, ny, groups=None):
     return np.concatenate(A), np.concatenate(B)
 
 
-def check_occupancy(tow, i, j, zlo, zhi, Oz, genus, ny, tol=1e-9, groups=None) -> OccupancyCheck:
+def _pair_flags(lo_a, hi_a, lo_b, hi_b, o, tol):
+    """The rule of :func:`check_occupancy` for pairs (a, b): (overlapping, order violation).
+
+    ``o`` is O^(z)[tow of a, tow of b]; the arrays are of one shape.
+    """
+    a_below = lo_a < hi_b - tol  # a starts below b's top
+    b_below = lo_b < hi_a - tol
+    ov = a_below & b_below
+    viol = ((o == 1) & a_below) | ((o == -1) & b_below)
+    return ov, viol
+
+
+def _counts(tow, zlo, zhi, Oz, genus, groups, tol):
+    """(overlaps, order_errors, same_genus_overlaps, zero_length_errors, pairs) of the grouping.
+
+    The records of the points of each size k, in blocks, as (k, P) tables (one row per member):
+    each of the k (k - 1) / 2 member pairs is then a pair of contiguous rows.
+    """
+    order, starts, sizes = groups
+    n_ov = n_viol = n_same = n_zero = n_pairs = 0
+    for k, I_all in size_classes(order, starts, sizes):
+        for b0 in range(0, len(I_all), _BLOCK):
+            I = np.ascontiguousarray(I_all[b0 : b0 + _BLOCK].T)
+            lo, hi, T = zlo[I], zhi[I], tow[I]
+            zero = (hi - lo) <= Z_TOL
+            G = genus[T]  # (the genus and zero-length tables are only read for pairs in error)
+            for a in range(k):
+                for b in range(a + 1, k):
+                    ov, viol = _pair_flags(lo[a], hi[a], lo[b], hi[b], Oz[T[a], T[b]], tol)
+                    c_ov, c_viol = int(np.count_nonzero(ov)), int(np.count_nonzero(viol))
+                    if c_ov or c_viol:  # (the common case, no error, needs no more)
+                        n_ov += c_ov
+                        n_viol += c_viol
+                        n_same += int(np.count_nonzero(ov & (G[a] == G[b])))
+                        n_zero += int(np.count_nonzero((ov | viol) & (zero[a] | zero[b])))
+            n_pairs += I.shape[1] * k * (k - 1) // 2
+    return n_ov, n_viol, n_same, n_zero, n_pairs
+
+
+def check_occupancy(
+    tow, i, j, zlo, zhi, Oz, genus, ny, tol=1e-9, groups=None, pairs: bool = True
+) -> OccupancyCheck:
     """Interpenetration, O^(z) and overhang-rule violations of an occupancy.
+
+    Parameters
+    ----------
+    tow, i, j : ndarray of int, (R,)
+        Tow and grid indices of the records.
+    zlo, zhi : ndarray of float, (R,)
+        Their intervals (mm).
+    Oz : (N_t, N_t) array, or anything indexed ``Oz[m, n]`` with integer arrays
+    genus : ndarray of int, (N_t,)
+    ny : int
+        Grid points along y (the grid point id is ``i * ny + j``).
+    tol : float
+        Overlap tolerance (mm).
+    groups : (order, starts, sizes), optional
+        :func:`~.zorder.group_points` of the records' grid point ids, when the caller has it.
+    pairs : bool
+        Also return the pairs and their flags (default); False gives the counts only, in blocks
+        of points, without the full-length pair arrays.
 
     Returns
     -------
     OccupancyCheck
         The counts (``overlaps``, ``order_errors``, ``same_genus_overlaps``, ``cohabited_pairs``)
-        and the flagged pairs.
+        and the flagged pairs (``pairs``, None when ``pairs`` is False).
     """
     tow = np.asarray(tow)
+    if not pairs:
+        if groups is None:
+            key = np.asarray(i).astype(np.int64) * int(ny) + np.asarray(j).astype(np.int64)
+            groups = group_points(key)
+        n_ov, n_viol, n_same, n_zero, n_pairs = _counts(
+            tow, np.asarray(zlo), np.asarray(zhi), Oz, np.asarray(genus), groups, tol
+        )
+        return OccupancyCheck(
+            overlaps=n_ov,
+            order_errors=n_viol,
+            same_genus_overlaps=n_same,
+            zero_length_errors=n_zero,
+            cohabited_pairs=n_pairs,
+            pairs=None,
+        )
     a, b = point_pairs(tow, i, j, ny, groups)
     ta, tb = tow[a], tow[b]
-    a_below = zlo[a] < zhi[b] - tol  # a starts below b's top
-    b_below = zlo[b] < zhi[a] - tol
-    ov = a_below & b_below
-    o = Oz[ta, tb]
-    viol = ((o == 1) & a_below) | ((o == -1) & b_below)
+    ov, viol = _pair_flags(zlo[a], zhi[a], zlo[b], zhi[b], Oz[ta, tb], tol)
     same = genus[ta] == genus[tb]
     zero = ((zhi[a] - zlo[a]) <= Z_TOL) | ((zhi[b] - zlo[b]) <= Z_TOL)
     return OccupancyCheck(
