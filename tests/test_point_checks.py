@@ -129,6 +129,20 @@ def test_verification_counts_without_pairs_are_those_of_the_pair_table(name):
         counts = check_occupancy(*args, pairs=False)
         assert counts.pairs is None
         assert [getattr(counts, f) for f in fields] == [getattr(full, f) for f in fields]
+        # O^(z) as the compiler's lazy tables are (indexed [m, n], no flat view): the same counts
+        lazy = check_occupancy(*args[:5], _Lookup(np.asarray(topo.Oz)), *args[6:], pairs=False)
+        assert [getattr(lazy, f) for f in fields] == [getattr(full, f) for f in fields]
         assert full.overlaps == int(full.pairs.overlapping.sum())
         if shake:
             assert counts.overlaps > 0 and counts.order_errors > 0 and counts.zero_length_errors > 0
+
+
+class _Lookup:
+    """Something indexed ``[m, n]`` with integer arrays, as the compiler's OrderingRules."""
+
+    def __init__(self, O):
+        self._O = O
+        self.shape = O.shape
+
+    def __getitem__(self, key):
+        return self._O[key]

@@ -117,26 +117,33 @@ def _counts(tow, zlo, zhi, Oz, genus, groups, tol):
     """(overlaps, order_errors, same_genus_overlaps, zero_length_errors, pairs) of the grouping.
 
     The records of the points of each size k, in blocks, as (k, P) tables (one row per member):
-    each of the k (k - 1) / 2 member pairs is then a pair of contiguous rows.
+    each of the k (k - 1) / 2 member pairs is then a pair of contiguous rows.  A dense O^(z) is
+    read through its flat index; the genus and zero-length tests are made for pairs in error only.
     """
     order, starts, sizes = groups
     n_ov = n_viol = n_same = n_zero = n_pairs = 0
-    for k, I_all in size_classes(order, starts, sizes):
-        for b0 in range(0, len(I_all), _BLOCK):
-            I = np.ascontiguousarray(I_all[b0 : b0 + _BLOCK].T)
+    dense = isinstance(Oz, np.ndarray)
+    flat = Oz.ravel() if dense else np.zeros(0, np.int8)
+    nt = Oz.shape[1] if dense else 0
+    present = np.flatnonzero(np.bincount(sizes)) if len(sizes) else np.zeros(0, np.intp)
+    for k in present[present >= 2].tolist():  # the point sizes that occur, without a sort
+        st_k = starts[sizes == k]
+        n_pairs += len(st_k) * k * (k - 1) // 2
+        for b0 in range(0, len(st_k), _BLOCK):
+            I = order[np.arange(k, dtype=starts.dtype)[:, None] + st_k[None, b0 : b0 + _BLOCK]]
             lo, hi, T = zlo[I], zhi[I], tow[I]
-            zero = (hi - lo) <= Z_TOL
-            G = genus[T]  # (the genus and zero-length tables are only read for pairs in error)
+            Tn = T.astype(np.intp) * nt  # row offsets into the flat O^(z) (unused if not dense)
             for a in range(k):
                 for b in range(a + 1, k):
-                    ov, viol = _pair_flags(lo[a], hi[a], lo[b], hi[b], Oz[T[a], T[b]], tol)
+                    o = flat[Tn[a] + T[b]] if dense else Oz[T[a], T[b]]
+                    ov, viol = _pair_flags(lo[a], hi[a], lo[b], hi[b], o, tol)
                     c_ov, c_viol = int(np.count_nonzero(ov)), int(np.count_nonzero(viol))
                     if c_ov or c_viol:  # (the common case, no error, needs no more)
                         n_ov += c_ov
                         n_viol += c_viol
-                        n_same += int(np.count_nonzero(ov & (G[a] == G[b])))
-                        n_zero += int(np.count_nonzero((ov | viol) & (zero[a] | zero[b])))
-            n_pairs += I.shape[1] * k * (k - 1) // 2
+                        n_same += int(np.count_nonzero(ov & (genus[T[a]] == genus[T[b]])))
+                        zero = ((hi[a] - lo[a]) <= Z_TOL) | ((hi[b] - lo[b]) <= Z_TOL)
+                        n_zero += int(np.count_nonzero((ov | viol) & zero))
     return n_ov, n_viol, n_same, n_zero, n_pairs
 
 
