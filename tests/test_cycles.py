@@ -52,8 +52,8 @@ def _exhaustive(T, Oz):
     return on_cycle(Oz[T[:, :, None], T[:, None, :]] == 1).any(axis=1)
 
 
-@pytest.mark.parametrize("k", [2, 3, 4, 5, 6])
-@pytest.mark.parametrize("n_tows", [7, 40, 400])
+@pytest.mark.parametrize("k", [2, 3, 4, 5, 6, 9, 10])
+@pytest.mark.parametrize("n_tows", [12, 40, 400])
 def test_cyclic_sets_flags_exactly_the_rows_the_exhaustive_test_flags(k, n_tows):
     from textile_dsl.topology.cycles import cyclic_sets
 
@@ -115,6 +115,7 @@ def test_unique_rows_is_numpys_unique_of_rows_in_both_paths():
     rng = np.random.default_rng(3)
     for base, c in [(5, 3), (160, 4), (2**40, 3)]:  # the last does not fit one int64 code
         rows = rng.integers(0, min(base, 9), (500, c))
+        rows = np.repeat(rows, rng.integers(1, 6, len(rows)), axis=0)  # runs of equal rows, as at grid points
         sets, inv = unique_rows(rows, base)
         want, winv = np.unique(rows, axis=0, return_inverse=True)
         np.testing.assert_array_equal(sets, want)

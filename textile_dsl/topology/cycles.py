@@ -67,11 +67,33 @@ def unique_rows(rows: np.ndarray, base: int) -> tuple[np.ndarray, np.ndarray]:
     if base < 2 or c * np.log2(base) >= 62:
         sets, inverse = np.unique(rows, axis=0, return_inverse=True)
         return sets, inverse.reshape(-1)
-    code = np.zeros(len(rows), np.int64)
+    n = len(rows)
+    code = np.zeros(n, np.int64)
     for col in range(c):
-        code = code * base + rows[:, col]
-    u, first, inverse = np.unique(code, return_index=True, return_inverse=True)
-    return rows[first], inverse.reshape(-1)
+        code *= base
+        code += rows[:, col]
+    # runs of equal consecutive codes (neighbouring grid points mostly hold the same tows): the
+    # distinct codes of the runs' first rows, in np.unique's order, first occurrence and inverse
+    brk = np.empty(n, bool)
+    brk[:1] = True
+    np.not_equal(code[1:], code[:-1], out=brk[1:])
+    run = np.flatnonzero(brk)
+    u, first, inverse = np.unique(code[run], return_index=True, return_inverse=True)
+    return rows[run[first]], np.repeat(inverse.reshape(-1), np.diff(np.append(run, n)))
+
+
+def _sort_rows(T: np.ndarray) -> np.ndarray:
+    """``np.sort(T, axis=1)``; for a few columns by a network of column-wise min/max (no per-row sort)."""
+    k = T.shape[1]
+    if k > 8:
+        return np.sort(T, axis=1)
+    C = [np.ascontiguousarray(T[:, m]) for m in range(k)]
+    for top in range(k - 1, 0, -1):  # bubble network: after each sweep the largest is at the top
+        for m in range(top):
+            lo = np.minimum(C[m], C[m + 1])
+            np.maximum(C[m], C[m + 1], out=C[m + 1])
+            C[m] = lo
+    return np.stack(C, axis=1)
 
 
 def cyclic_sets(tows: np.ndarray, Oz, n_tows: int) -> np.ndarray:
@@ -108,7 +130,7 @@ def cyclic_sets(tows: np.ndarray, Oz, n_tows: int) -> np.ndarray:
     P = len(T)
     if P == 0 or T.ndim != 2 or T.shape[1] < 2:
         return np.zeros(P, bool)
-    sets, inverse = unique_rows(np.sort(T, axis=1), int(n_tows))
+    sets, inverse = unique_rows(_sort_rows(T), int(n_tows))
     S = sets.astype(np.intp, copy=False)
     above = np.asarray(Oz[S[:, :, None], S[:, None, :]]) == 1
     cyclic = np.asarray(on_cycle(above).any(axis=1))
