@@ -177,6 +177,7 @@ def break_cycles(rec: Records, Oz, ny: int):
         new_count = rec.sec_count - np.bincount(sd, minlength=S)
         new_col0 = np.where(dropped_first, rec.sec_col0 + 1, rec.sec_col0)
         info["cycle_records_removed"] += len(drop)
+        del key, groups, order, starts, sizes  # of the records before the removal: regrouped below
         keep = np.ones(len(rec.tow), bool)
         keep[drop] = False
         touched = np.unique(sd)
