@@ -74,9 +74,19 @@ def test_break_cycles_resolves_what_the_exhaustive_search_finds(records, passes,
     name, n, rec0, ny = records
     rng = np.random.default_rng([passes, len(rec0.tow)])
     monkeypatch.setattr(cycles_mod, "MAX_PASSES", passes)
+    # a point of three or more records of positive length, if there is one: a 3-cycle is made there
+    key = rec0.i.astype(np.int64) * ny + rec0.j
+    pts, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
+    thick = np.bincount(inv, weights=(rec0.zhi - rec0.zlo) > Z_TOL, minlength=len(pts))
+    full = np.flatnonzero((cnt >= 3) & (thick == cnt))
+    triple = rec0.tow[np.flatnonzero(key == pts[full[0]])[:3]] if len(full) else None
     found = 0
     for density, zero_frac in [(0.5, 0.0), (1.0, 0.2)]:
         Oz = _random_oz(rng, n, density)
+        if triple is not None:
+            a, b, c = triple
+            Oz[a, b], Oz[b, c], Oz[c, a] = 1, 1, 1
+            Oz[b, a], Oz[c, b], Oz[a, c] = -1, -1, -1
         rec = rec0.copy()
         z = rng.random(len(rec.tow)) < zero_frac  # zero-length records: cycle members, never "bad"
         rec.zhi[z] = rec.zlo[z]
@@ -103,9 +113,8 @@ def test_break_cycles_resolves_what_the_exhaustive_search_finds(records, passes,
         if zero_frac == 0:
             assert ok[rec.sec_area > 0].all()
         found += len(bad0)
-    key = rec0.i.astype(np.int64) * ny + rec0.j
-    if (np.unique(key, return_counts=True)[1] >= 3).any():
-        assert found > 0, name  # points of three or more tows: the search is not vacuous
+    if triple is not None:
+        assert found > 0, name  # the search is not vacuous
 
 
 def _offsets(counts):
