@@ -140,8 +140,8 @@ def pair_states(rec: Records, left: np.ndarray, right: np.ndarray, start: np.nda
     return mask, lo, hi
 
 
-def _flag_rows(rec: Records, left, right, mask):
-    """Rows to retreat: condition (i) or (ii)."""
+def _flag_rows(rec: Records, left, right, mask, wrap=None):
+    """Rows to retreat: condition (i) or (ii); ``wrap(left, right)`` gives more adjacent pairs."""
     tl, tr, row = rec.sec_tow[left], rec.sec_tow[right], rec.sec_row[left]
     o = np.lexsort((row, tr, tl))
     flag = (mask & 4) != 0
@@ -153,11 +153,23 @@ def _flag_rows(rec: Records, left, right, mask):
         differ = adj & (ma != 0) & (mb != 0) & ~single
         flag[a[differ]] = True
         flag[b[differ]] = True
+    if wrap is not None:  # periodic: the same pair on the next row of the torus (also past a face)
+        a, b = wrap(left, right)
+        ma, mb = mask[a], mask[b]
+        single = (ma == mb) & ((ma == 1) | (ma == 2))
+        differ = (ma != 0) & (mb != 0) & ~single
+        flag[a[differ]] = True
+        flag[b[differ]] = True
     return flag
 
 
-def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray):
+def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
     """Apply edge retreat until no row qualifies.
+
+    ``wrap``, for a periodic-deviation specimen: a function ``(left, right) -> (a, b)`` giving
+    the pairs (indices into ``left``/``right``) that are the same two tows on successive rows
+    of the torus (:func:`~.torus.wrap_pairs`), so that condition (ii) also compares the rows on
+    either side of a marching face.  None (default): the first and last rows are ends.
 
     Returns
     -------
@@ -178,14 +190,14 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray):
             left, right = same_genus_pairs(rec, genus, Orho)
             if len(left):
                 mask, _, _ = pair_states(rec, left, right, rec.sec_start)
-                info["edge_retreat_unconverged"] = int(_flag_rows(rec, left, right, mask).sum())
+                info["edge_retreat_unconverged"] = int(_flag_rows(rec, left, right, mask, wrap).sum())
             break
         start = rec.sec_start
         left, right = same_genus_pairs(rec, genus, Orho)
         if len(left) == 0:
             break
         mask, lo, hi = pair_states(rec, left, right, start)
-        flag = _flag_rows(rec, left, right, mask)
+        flag = _flag_rows(rec, left, right, mask, wrap)
         if not flag.any():
             break
         info["edge_retreat_passes"] += 1

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -40,7 +41,8 @@ from textile_dsl.generator.specimen import (
     Occupancy,
     Specimen,
 )
-from textile_dsl.generator.trial import trial_sections
+from textile_dsl.generator.torus import rescale_cut_sections, torus_of, wrap_pairs
+from textile_dsl.generator.trial import periodic_loops, trial_sections
 from textile_dsl.generator.verify import check_occupancy
 from textile_dsl.generator.zorder import size_classes, zorder
 from textile_dsl.geometry import Z_TOL
@@ -204,12 +206,17 @@ def generate(
     # 2. discretisation
     t = time.perf_counter()
     rec = discretize(sec, g, nt)
+    torus = None
+    if periodic:  # the sections on the torus: the correction steps wrap around the faces
+        torus = torus_of(rec.sec_tow, rec.sec_row, genus, periodic_loops(topology, g))
+        rescale_cut_sections(rec, torus, sec.values[2])
     trial = _sorted_occupancy(rec, g) if keep_trial else None
     counters["trial_records"] = len(rec.tow)
     report("discretize", t)
     # 3. rho-ordering: edge retreat + dilation
     t = time.perf_counter()
-    rec, abut, info = edge_retreat(rec, genus, Orho)
+    wrap = None if torus is None else partial(wrap_pairs, torus)
+    rec, abut, info = edge_retreat(rec, genus, Orho, wrap=wrap)
     counters.update(info)
     report("edge_retreat", t)
     # 4. z-ordering (after breaking O^(z) cycles among cohabiting tows, if any)
@@ -224,7 +231,7 @@ def generate(
     # 5. smoothing of the z surfaces along the fibres (constrained)
     t = time.perf_counter()
     sys_z = (sec.values[1] - sec.deviation[1])[rec.rec_sec]
-    info = smooth_surfaces(rec, sys_z, None, topology, g, groups=groups)
+    info = smooth_surfaces(rec, sys_z, None, topology, g, groups=groups, torus=torus)
     counters.update(info)
     report("smoothing", t)
     # 6. verification and contacts

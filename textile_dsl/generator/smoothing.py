@@ -35,7 +35,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from textile_dsl._util import segment_ids
 from textile_dsl.generator.discretize import Records
+from textile_dsl.generator.torus import Torus
 from textile_dsl.generator.zorder import group_points, size_classes
 from textile_dsl.geometry import Z_TOL
 
@@ -47,7 +49,9 @@ __all__ = ["smooth_surfaces", "fibre_neighbours", "restack_in_order", "CONTACT_T
 CONTACT_TOL = 1e-9
 
 
-def fibre_neighbours(rec: Records, topology, grid, which: np.ndarray | None = None):
+def fibre_neighbours(
+    rec: Records, topology, grid, which: np.ndarray | None = None, torus: Torus | None = None
+):
     """Along-fibre neighbours of records ``which`` (default all) on rows r-1 and r+1.
 
     Returns, for k = -1, +1, (i0, i1, w0, w1, ok): the two records bracketing the
@@ -55,11 +59,19 @@ def fibre_neighbours(rec: Records, topology, grid, which: np.ndarray | None = No
     whether it exists; ``i1``/``w1`` are None when no tow is oblique to the grid, and ``w0``
     is then ``ok`` itself (a boolean 0/1 weight).  Indices are int32.
 
+    With ``torus`` (a periodic-deviation specimen, :mod:`.torus`) the neighbourhood wraps
+    around the specimen: the neighbour on row r+-1 is the record, in whichever specimen tow,
+    of the section one position further or back on the torus loop, at the column ``c +- drift``
+    taken modulo the number of columns.
+
     Notes
     -----
     O(records): the neighbour section of section s is s +- 1, so everything about it is looked
     up per section and gathered once per record (int32 throughout, no int64 temporaries).
+    With ``torus``, O(records log records): one sort of the records' (class, column) keys.
     """
+    if torus is not None:
+        return _torus_neighbours(rec, topology, grid, which, torus)
     S = len(rec.sec_count)
     # sections are sorted by (tow, row) and every tow has one section per marching row
     # (possibly empty), so section (t, r + k) is section (t, r) + k: no dense table needed
@@ -118,6 +130,55 @@ def fibre_neighbours(rec: Records, topology, grid, which: np.ndarray | None = No
         w0 = np.where(good, w0 / np.where(good, tot, 1.0), 0.0)
         w1 = np.where(good, w1 / np.where(good, tot, 1.0), 0.0)
         out.append((np.maximum(idx[0], 0), np.maximum(idx[1], 0), w0, w1, good))
+    return out
+
+
+def _torus_neighbours(rec: Records, topology, grid, which, torus: Torus):
+    """:func:`fibre_neighbours` on the torus: looked up by (section class, column mod N)."""
+    rs_all = segment_ids(rec.sec_count)
+    ax = rec.sec_axis
+    col_all = np.where(ax[rs_all] == 0, rec.j, rec.i).astype(np.int64)
+    ncol = int(max(grid.nx, grid.ny))
+    cls = torus.cls
+    key = cls[rs_all] * ncol + col_all
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    del key
+    rs = rs_all if which is None else rs_all[which]
+    c = col_all if which is None else col_all[which]
+    del rs_all, col_all
+    n = np.asarray(topology.tow_normal, dtype=float)
+    dr = np.where(ax == 0, grid.dx, grid.dy)
+    nm = np.where(ax == 0, n[rec.sec_tow, 0], n[rec.sec_tow, 1])
+    ncr = np.where(ax == 0, n[rec.sec_tow, 1], n[rec.sec_tow, 0])
+    drift_s = -nm / ncr * dr / rec.sec_dc
+    oblique = bool(np.any(drift_s != 0))
+    nc_s = np.where(ax == 0, grid.ny, grid.nx).astype(np.int64)
+
+    def find(target):
+        p = np.minimum(np.searchsorted(ks, target), max(len(ks) - 1, 0))
+        ok = ks[p] == target if len(ks) else np.zeros(len(target), bool)
+        return np.where(ok, order[p], 0).astype(np.int32), ok
+
+    out: list[tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray]] = []
+    for k in (-1, 1):
+        base = torus.shifted(k)[rs] * ncol
+        nc = nc_s[rs]
+        if not oblique:
+            i0, ok = find(base + c % nc)
+            out.append((i0, None, ok, None, ok))
+            continue
+        cf = c + k * drift_s[rs]
+        f0 = np.floor(cf).astype(np.int64)
+        fr = cf - f0
+        (i0, ok0), (i1, ok1) = find(base + f0 % nc), find(base + (f0 + 1) % nc)
+        w0 = np.where(ok0, 1.0 - fr, 0.0)
+        w1 = np.where(ok1, fr, 0.0)
+        tot = w0 + w1
+        good = tot > 1e-12
+        w0 = np.where(good, w0 / np.where(good, tot, 1.0), 0.0)
+        w1 = np.where(good, w1 / np.where(good, tot, 1.0), 0.0)
+        out.append((i0, i1, w0, w1, good))
     return out
 
 
@@ -183,7 +244,14 @@ def restack_in_order(lo: np.ndarray, hi: np.ndarray, joined: np.ndarray | None =
 
 
 def smooth_surfaces(
-    rec: Records, sys_z: np.ndarray, key: np.ndarray | None, topology, grid, recursions: int = 4, groups=None
+    rec: Records,
+    sys_z: np.ndarray,
+    key: np.ndarray | None,
+    topology,
+    grid,
+    recursions: int = 4,
+    groups=None,
+    torus: Torus | None = None,
 ):
     """Smooth the tows' mid-surfaces along the fibres (in place), then enforce the stacking order.
 
@@ -198,6 +266,11 @@ def smooth_surfaces(
         Grid point of each record (``i * Ny + j``); only read when ``groups`` is not given.
     groups : (order, starts, sizes), optional
         Records grouped by grid point (:func:`~.zorder.group_points` of ``key``).
+    torus : Torus, optional
+        A periodic-deviation specimen's torus (:mod:`.torus`): the moving box wraps around the
+        specimen (:func:`fibre_neighbours`) and the RMSD is conserved per torus tow (a loop, of
+        possibly several specimen tows) instead of per specimen tow, so that the specimen stays
+        one period of a periodic textile.
 
     Returns
     -------
@@ -213,7 +286,7 @@ def smooth_surfaces(
     res = np.add(rec.zlo, rec.zhi)
     res *= 0.5  # mid
     res -= sys_z
-    nb = fibre_neighbours(rec, topology, grid)
+    nb = fibre_neighbours(rec, topology, grid, torus=torus)
     cnt = np.ones(R, np.uint8)  # 1 + neighbours present (1-3): exact, and cast to float on division
     for *_, g in nb:
         cnt += g
@@ -235,8 +308,12 @@ def smooth_surfaces(
         d = acc
     del nb, cnt, bufs
     # modified moving box: per tow, rescale the fluctuation so that its RMSD is conserved
-    nt = topology.n_tows
-    tow = rec.tow
+    if torus is None:
+        nt = topology.n_tows
+        tow = rec.tow
+    else:  # one group per torus tow: its records over the box are one period of it
+        nt = torus.n_tows
+        tow = torus.tow[segment_ids(rec.sec_count)]
     n = np.bincount(tow, minlength=nt).astype(float)
     nn = np.maximum(n, 1.0)
     m0 = np.bincount(tow, res, minlength=nt) / nn

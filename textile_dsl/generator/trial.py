@@ -294,7 +294,34 @@ def trial_sections(
     values[3] = np.maximum(values[3], MIN_ASPECT)
     sec.values = values
     sec.centre = nominal + values[0] / nperp
+    if loops is not None:
+        _exact_translates(topology, sec, loops, nominal)
     return sec, info
+
+
+def _exact_translates(topology, sec: Sections, loops: Loops, nominal: np.ndarray) -> None:
+    """Make translated sections (one (genus, loop, position)) bitwise one section (in place).
+
+    Their deviations are equal already; their systematic values agree only to the rounding of
+    the file's cell sizes (1e-7 mm for the triaxial braid), so a section and its translate by
+    the cross length would be two slightly different halves of one torus section.  Each takes
+    the values of the first of its class, and the centre of that one shifted by the whole
+    multiple of the cross length between their nominal centres.
+    """
+    pos = np.concatenate(loops.position)
+    key = (
+        np.asarray(topology.genus, np.int64)[sec.tow] * (int(loops.loop.max()) + 1) + loops.loop[sec.tow]
+    ) * (int(loops.length.max()) + 1) + pos
+    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    rep = first[inv]
+    moved = rep != np.arange(len(rep))
+    if not moved.any():
+        return
+    s, r = np.flatnonzero(moved), rep[moved]
+    L = np.where(sec.axis[s] == 0, float(topology.size[1]), float(topology.size[0]))
+    sec.values[:, s] = sec.values[:, r]
+    sec.deviation[:, s] = sec.deviation[:, r]
+    sec.centre[s] = sec.centre[r] + np.round((nominal[s] - nominal[r]) / L) * L
 
 
 def _loop_groups(loops: Loops, followers: list, genus_name: str) -> list:
