@@ -157,15 +157,25 @@ def section_tangents(spec: Specimen, occ: Occupancy, window: int = 2) -> tuple[n
         tax[:, None] == 0, np.pad(x, (0, ns - len(x)))[None, :], np.pad(y, (0, ns - len(y)))[None, :]
     )
     m = present.astype(float)
-    S0 = _window_sum(m, window)
-    S1 = _window_sum(m * a, window)
-    S2 = _window_sum(m * a * a, window)
+    wm, wa, wt, wz, h = m, a, Ct, Cz, 0
+    if getattr(spec, "periodic", False) and window > 0:
+        # a periodic-deviation specimen: the window runs on past a marching face into the tow
+        # that continues it on the torus (itself for a tow along a grid axis)
+        wm, wa, wt, wz = _periodic_extend(spec, present, (m, a, Ct, Cz), window)
+        h = window
+
+    def wsum(v):
+        return _window_sum(v, window)[:, h : h + ns]
+
+    S0 = wsum(wm)
+    S1 = wsum(wm * wa)
+    S2 = wsum(wm * wa * wa)
     den = S0 * S2 - S1 * S1
     ok = (S0 >= 2) & (den > 1e-300)
     slope = {}
-    for name, c in (("t", Ct), ("z", Cz)):
-        Sc = _window_sum(m * c, window)
-        Sac = _window_sum(m * a * c, window)
+    for name, c in (("t", wt), ("z", wz)):
+        Sc = wsum(wm * c)
+        Sac = wsum(wm * wa * c)
         with np.errstate(invalid="ignore", divide="ignore"):
             slope[name] = np.where(ok, (S0 * Sac - S1 * Sc) / np.where(ok, den, 1.0), np.nan)
     d = np.asarray(topo.tow_direction, float)
@@ -182,6 +192,66 @@ def section_tangents(spec: Specimen, occ: Occupancy, window: int = 2) -> tuple[n
     T /= np.linalg.norm(T, axis=2, keepdims=True)
     T[~present] = np.nan
     return T, present
+
+
+def _periodic_extend(spec: Specimen, present: np.ndarray, arrays, h: int):
+    """(N_t, N_s) section arrays of a periodic-deviation specimen, extended by ``h`` rows each side.
+
+    Past its last row a tow continues, on the torus, as the section one position further on its
+    loop (:func:`textile_dsl.generator.trial.periodic_loops`) at row 0, one marching length
+    further along; before its first row, as the section one position back at the last row.  The
+    returned arrays (``m, a, c_t, c_z``: presence, marching coordinate, centroids), of shape
+    (N_t, N_s + 2h), hold row r of tow t at column h + r, followed by the h rows of its
+    continuation and preceded by the h rows before it, ``a`` shifted by the marching length
+    there.  Of the translates with the continuation's loop position, the one with material
+    there is taken.
+    """
+    from textile_dsl.generator.grid import make_grid
+    from textile_dsl.generator.trial import periodic_loops
+
+    topo = spec.topology
+    g = make_grid(topo.size, grid=(len(spec.x), len(spec.y)))
+    loops = periodic_loops(topo, g)
+    nt, ns = present.shape
+    tax = np.asarray(topo.tow_axis, np.int64)
+    nrow = np.where(tax == 0, g.nx, g.ny)
+    lmarch = np.where(tax == 0, float(topo.size[0]), float(topo.size[1]))
+    at: dict = {}  # (genus, loop, position, row) -> tows, for the first and last rows
+    for t in range(nt):
+        for r in (0, int(nrow[t]) - 1):
+            at.setdefault((int(topo.genus[t]), int(loops.loop[t]), int(loops.position[t][r]), r), []).append(
+                t
+            )
+
+    def cont(t, r_from, r_to, k):
+        pos = (int(loops.position[t][r_from]) + k) % int(loops.length[t])
+        cands = at.get((int(topo.genus[t]), int(loops.loop[t]), pos, r_to), [])
+        cands = [c for c in cands if present[c, r_to]] or cands
+        return cands[0] if cands else -1
+
+    out = [np.zeros((nt, ns + 2 * h)) for _ in arrays]
+    for X, v in zip(out, arrays):
+        X[:, h : h + ns] = v
+    m, a = out[0], out[1]
+    for t in range(nt):
+        n = int(nrow[t])
+        w = min(h, n)
+        nxt, prv = cont(t, n - 1, 0, 1), cont(t, 0, n - 1, -1)
+        for X, v in zip(out, arrays):
+            if nxt >= 0:
+                X[t, h + n : h + n + w] = v[nxt, :w]
+            if prv >= 0:
+                pn = int(nrow[prv])
+                X[t, h - w : h] = v[prv, pn - w : pn]
+        if nxt >= 0:
+            a[t, h + n : h + n + w] += lmarch[t]
+        else:
+            m[t, h + n : h + n + w] = 0.0
+        if prv >= 0:
+            a[t, h - w : h] -= lmarch[t]
+        else:
+            m[t, h - w : h] = 0.0
+    return out
 
 
 def _sorted(occ: Occupancy, nx: int, ny: int) -> Occupancy:
