@@ -55,10 +55,17 @@ def _section_blocks(count: np.ndarray, start: np.ndarray):
         s0 = s1
 
 
-def _retreat_block(rec, s0, s1, r0, r1, new0, new1, cutL, cutR, changed, both, span):
-    """For records r0:r1 (sections s0:s1): section, kept, mid-point, thickness, dilation weight."""
+def _retreat_block(rec, s0, s1, r0, r1, new0, new1, cutL, cutR, changed, both, span, unwrapped=False):
+    """For records r0:r1 (sections s0:s1): section, kept, mid-point, thickness, dilation weight.
+
+    ``unwrapped``: columns from the section offsets (a periodic specimen's sections keep columns
+    in their own frame while the records' grid indices wrap around), not from the records.
+    """
     rs = segment_ids(rec.sec_count[s0:s1]) + s0
-    col = np.where(rec.sec_axis[rs] == 0, rec.j[r0:r1], rec.i[r0:r1])
+    if unwrapped:
+        col = rec.sec_col0[s0:s1].repeat(rec.sec_count[s0:s1]) + segment_offsets(rec.sec_count[s0:s1])
+    else:
+        col = np.where(rec.sec_axis[rs] == 0, rec.j[r0:r1], rec.i[r0:r1])
     keep = (col >= new0[rs]) & (col <= new1[rs])
     zlo, zhi = rec.zlo[r0:r1], rec.zhi[r0:r1]
     mid = 0.5 * (zlo + zhi)
@@ -112,9 +119,15 @@ def same_genus_pairs(rec: Records, genus: np.ndarray, Orho: np.ndarray):
     return left, right
 
 
-def pair_states(rec: Records, left: np.ndarray, right: np.ndarray, start: np.ndarray):
-    """Per pair: bit mask of Eq. (6) states over shared points with material; shared column range."""
+def pair_states(rec: Records, left: np.ndarray, right: np.ndarray, start: np.ndarray, shift=None):
+    """Per pair: bit mask of Eq. (6) states over shared points with material; shared column range.
+
+    ``shift`` (periodic specimens): per pair, the columns to add to the right section's to put it
+    in the left one's frame (a pair across a side face); the range is in the left one's frame.
+    """
     c0L, c0R = rec.sec_col0[left], rec.sec_col0[right]
+    if shift is not None:
+        c0R = c0R + shift
     c1L, c1R = c0L + rec.sec_count[left] - 1, c0R + rec.sec_count[right] - 1
     lo = np.maximum(c0L, c0R)
     hi = np.minimum(c1L, c1R)
@@ -163,13 +176,25 @@ def _flag_rows(rec: Records, left, right, mask, wrap=None):
     return flag
 
 
+def _pairs(rec, genus, Orho, wrap):
+    """Candidate pairs and, with ``wrap``, those across a side face with their column shifts."""
+    if wrap is None:
+        left, right = same_genus_pairs(rec, genus, Orho)
+        return left, right, None
+    return wrap.side_pairs(rec)
+
+
 def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
     """Apply edge retreat until no row qualifies.
 
-    ``wrap``, for a periodic-deviation specimen: a function ``(left, right) -> (a, b)`` giving
-    the pairs (indices into ``left``/``right``) that are the same two tows on successive rows
-    of the torus (:func:`~.torus.wrap_pairs`), so that condition (ii) also compares the rows on
-    either side of a marching face.  None (default): the first and last rows are ends.
+    ``wrap``, for a periodic-deviation specimen (:class:`~.torus.TorusWrap`): the sections keep
+    columns in their own frame, their records wrap around the grid; ``wrap.side_pairs(rec)``
+    gives the same-genus pairs that share points on the torus (in place of
+    :func:`same_genus_pairs`), with the column shift between their frames (non-zero across a
+    side face), and ``wrap(left, right) -> (a, b)`` the pairs (indices into
+    ``left``/``right``) that are the same two tows on successive rows of the torus, so that
+    condition (ii) also compares the rows on either side of a marching face; ``wrap.ncol`` is
+    the number of columns of each section's grid line.  None (default): the faces are ends.
 
     Returns
     -------
@@ -187,16 +212,16 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
     for _ in range(MAX_PASSES + 1):
         if info["edge_retreat_passes"] == MAX_PASSES:
             # out of passes: count the rows that would still qualify (left to the z-ordering)
-            left, right = same_genus_pairs(rec, genus, Orho)
+            left, right, shift = _pairs(rec, genus, Orho, wrap)
             if len(left):
-                mask, _, _ = pair_states(rec, left, right, rec.sec_start)
+                mask, _, _ = pair_states(rec, left, right, rec.sec_start, shift)
                 info["edge_retreat_unconverged"] = int(_flag_rows(rec, left, right, mask, wrap).sum())
             break
         start = rec.sec_start
-        left, right = same_genus_pairs(rec, genus, Orho)
+        left, right, shift = _pairs(rec, genus, Orho, wrap)
         if len(left) == 0:
             break
-        mask, lo, hi = pair_states(rec, left, right, start)
+        mask, lo, hi = pair_states(rec, left, right, start, shift)
         flag = _flag_rows(rec, left, right, mask, wrap)
         if not flag.any():
             break
@@ -205,6 +230,9 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
         L, Rr = left[flag], right[flag]
         c1L = rec.sec_col0[L] + rec.sec_count[L] - 1
         c0R = rec.sec_col0[Rr]
+        shR = None if shift is None else shift[flag]
+        if shR is not None:  # a pair across a side face: c* in the left section's frame
+            c0R = c0R + shR
         cstar = (c1L + c0R + 1) // 2  # mean of the old limits, rounded up
         S = len(rec.sec_count)
         col0 = rec.sec_col0.copy()
@@ -212,7 +240,7 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
         new1 = col1.copy()
         new0 = col0.copy()
         np.minimum.at(new1, L, cstar)
-        np.maximum.at(new0, Rr, cstar)
+        np.maximum.at(new0, Rr, cstar if shR is None else cstar - shR)
         cutR = np.zeros(S, bool)  # right edge retreated (section is the left tow of a retreated pair)
         cutL = np.zeros(S, bool)
         cutR[L] = True
@@ -229,13 +257,14 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
         # abutment tags (tow of L, tow of R, i, j) at c*
         ax = rec.sec_axis[L]
         rowL = rec.sec_row[L]
+        cab = cstar if wrap is None else cstar % wrap.ncol[L]  # the abutment's grid column
         abut.append(
             np.stack(
                 [
                     rec.sec_tow[L],
                     rec.sec_tow[Rr],
-                    np.where(ax == 0, rowL, cstar),
-                    np.where(ax == 0, cstar, rowL),
+                    np.where(ax == 0, rowL, cab),
+                    np.where(ax == 0, cab, rowL),
                 ],
                 axis=1,
             )
@@ -252,7 +281,7 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
         n_keep = 0
         for s0, s1, r0, r1 in blocks:
             rs, keep, _mid, t, w = _retreat_block(
-                rec, s0, s1, r0, r1, new0, new1, cutL, cutR, changed, both, span
+                rec, s0, s1, r0, r1, new0, new1, cutL, cutR, changed, both, span, wrap is not None
             )
             tk = np.where(keep, t, 0.0)
             n_keep += int(np.count_nonzero(keep))
@@ -285,7 +314,7 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
         o0 = 0
         for s0, s1, r0, r1 in blocks:
             rs, keep, mid, t, w = _retreat_block(
-                rec, s0, s1, r0, r1, new0, new1, cutL, cutR, changed, both, span
+                rec, s0, s1, r0, r1, new0, new1, cutL, cutR, changed, both, span, wrap is not None
             )
             t_new = t * (1.0 + cfac[rs] * w)
             o1 = o0 + int(np.count_nonzero(keep))

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from functools import partial
 
 import numpy as np
 
@@ -41,7 +40,7 @@ from textile_dsl.generator.specimen import (
     Occupancy,
     Specimen,
 )
-from textile_dsl.generator.torus import rescale_cut_sections, torus_of, wrap_pairs
+from textile_dsl.generator.torus import TorusWrap, abutment_tows, discretize_torus
 from textile_dsl.generator.trial import periodic_loops, trial_sections
 from textile_dsl.generator.verify import check_occupancy
 from textile_dsl.generator.zorder import size_classes, zorder
@@ -205,18 +204,20 @@ def generate(
     report("trial", t)
     # 2. discretisation
     t = time.perf_counter()
-    rec = discretize(sec, g, nt)
     torus = None
-    if periodic:  # the sections on the torus: the correction steps wrap around the faces
-        torus = torus_of(rec.sec_tow, rec.sec_row, genus, periodic_loops(topology, g))
-        rescale_cut_sections(rec, torus, sec.values[2])
+    if periodic:  # the sections on the torus: whole, wrapped; the corrections wrap around the faces
+        rec, torus = discretize_torus(sec, g, topology, periodic_loops(topology, g))
+    else:
+        rec = discretize(sec, g, nt)
     trial = _sorted_occupancy(rec, g) if keep_trial else None
     counters["trial_records"] = len(rec.tow)
     report("discretize", t)
     # 3. rho-ordering: edge retreat + dilation
     t = time.perf_counter()
-    wrap = None if torus is None else partial(wrap_pairs, torus)
+    wrap = None if torus is None else TorusWrap(torus, genus)
     rec, abut, info = edge_retreat(rec, genus, Orho, wrap=wrap)
+    if torus is not None:  # a torus section's records belong to several specimen tows
+        abut = abutment_tows(rec, torus, abut)
     counters.update(info)
     report("edge_retreat", t)
     # 4. z-ordering (after breaking O^(z) cycles among cohabiting tows, if any)
