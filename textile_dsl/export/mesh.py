@@ -134,7 +134,13 @@ def section_tangents(spec: Specimen, occ: Occupancy, window: int = 2) -> tuple[n
     Notes
     -----
     O(N_t x N_s) memory and time (dense per-tow section arrays, cumulative sums).
+
+    A periodic-deviation specimen (``spec.periodic``) is one period of a periodic textile: its
+    paths are those of the torus sections (:func:`_torus_tangents`), so a tow's window runs on
+    past the faces and the pieces of a section cut by a side face are one section.
     """
+    if getattr(spec, "periodic", False):
+        return _torus_tangents(spec, occ, window)
     topo = spec.topology
     nt = topo.n_tows
     x, y = np.asarray(spec.x, float), np.asarray(spec.y, float)
@@ -157,25 +163,15 @@ def section_tangents(spec: Specimen, occ: Occupancy, window: int = 2) -> tuple[n
         tax[:, None] == 0, np.pad(x, (0, ns - len(x)))[None, :], np.pad(y, (0, ns - len(y)))[None, :]
     )
     m = present.astype(float)
-    wm, wa, wt, wz, h = m, a, Ct, Cz, 0
-    if getattr(spec, "periodic", False) and window > 0:
-        # a periodic-deviation specimen: the window runs on past a marching face into the tow
-        # that continues it on the torus (itself for a tow along a grid axis)
-        wm, wa, wt, wz = _periodic_extend(spec, present, (m, a, Ct, Cz), window)
-        h = window
-
-    def wsum(v):
-        return _window_sum(v, window)[:, h : h + ns]
-
-    S0 = wsum(wm)
-    S1 = wsum(wm * wa)
-    S2 = wsum(wm * wa * wa)
+    S0 = _window_sum(m, window)
+    S1 = _window_sum(m * a, window)
+    S2 = _window_sum(m * a * a, window)
     den = S0 * S2 - S1 * S1
     ok = (S0 >= 2) & (den > 1e-300)
     slope = {}
-    for name, c in (("t", wt), ("z", wz)):
-        Sc = wsum(wm * c)
-        Sac = wsum(wm * wa * c)
+    for name, c in (("t", Ct), ("z", Cz)):
+        Sc = _window_sum(m * c, window)
+        Sac = _window_sum(m * a * c, window)
         with np.errstate(invalid="ignore", divide="ignore"):
             slope[name] = np.where(ok, (S0 * Sac - S1 * Sc) / np.where(ok, den, 1.0), np.nan)
     d = np.asarray(topo.tow_direction, float)
@@ -194,64 +190,111 @@ def section_tangents(spec: Specimen, occ: Occupancy, window: int = 2) -> tuple[n
     return T, present
 
 
-def _periodic_extend(spec: Specimen, present: np.ndarray, arrays, h: int):
-    """(N_t, N_s) section arrays of a periodic-deviation specimen, extended by ``h`` rows each side.
+def _torus_tangents(spec: Specimen, occ: Occupancy, window: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`section_tangents` of a periodic-deviation specimen, on the torus.
 
-    Past its last row a tow continues, on the torus, as the section one position further on its
-    loop (:func:`textile_dsl.generator.trial.periodic_loops`) at row 0, one marching length
-    further along; before its first row, as the section one position back at the last row.  The
-    returned arrays (``m, a, c_t, c_z``: presence, marching coordinate, centroids), of shape
-    (N_t, N_s + 2h), hold row r of tow t at column h + r, followed by the h rows of its
-    continuation and preceded by the h rows before it, ``a`` shifted by the marching length
-    there.  Of the translates with the continuation's loop position, the one with material
-    there is taken.
+    Each record belongs to the torus section (genus, loop, position) of its (tow, row)
+    (:func:`textile_dsl.generator.trial.periodic_loops`; a section and its translates by the cross
+    length are one).  Its transverse coordinate is taken in the frame of the loop's nominal line,
+    unwrapped along the loop (``t0 + p * dt`` at position p: the record moved by whole cross
+    lengths to within half of one of it), so a section held partly at each side face is one
+    section.  The centroids are those of the torus sections, the least-squares window runs over
+    positions p - window .. p + window around the loop (one loop further on: the marching
+    coordinate and the nominal line advanced by the loop's length and drift), and every
+    (tow, row) takes its torus section's tangent.
     """
     from textile_dsl.generator.grid import make_grid
-    from textile_dsl.generator.trial import periodic_loops
+    from textile_dsl.generator.trial import periodic_loops, tow_geometry
 
     topo = spec.topology
+    nt = topo.n_tows
     g = make_grid(topo.size, grid=(len(spec.x), len(spec.y)))
+    x, y = np.asarray(spec.x, float), np.asarray(spec.y, float)
+    ns = max(g.nx, g.ny)
     loops = periodic_loops(topo, g)
-    nt, ns = present.shape
     tax = np.asarray(topo.tow_axis, np.int64)
-    nrow = np.where(tax == 0, g.nx, g.ny)
-    lmarch = np.where(tax == 0, float(topo.size[0]), float(topo.size[1]))
-    at: dict = {}  # (genus, loop, position, row) -> tows, for the first and last rows
-    for t in range(nt):
-        for r in (0, int(nrow[t]) - 1):
-            at.setdefault((int(topo.genus[t]), int(loops.loop[t]), int(loops.position[t][r]), r), []).append(
-                t
-            )
-
-    def cont(t, r_from, r_to, k):
-        pos = (int(loops.position[t][r_from]) + k) % int(loops.length[t])
-        cands = at.get((int(topo.genus[t]), int(loops.loop[t]), pos, r_to), [])
-        cands = [c for c in cands if present[c, r_to]] or cands
-        return cands[0] if cands else -1
-
-    out = [np.zeros((nt, ns + 2 * h)) for _ in arrays]
-    for X, v in zip(out, arrays):
-        X[:, h : h + ns] = v
-    m, a = out[0], out[1]
-    for t in range(nt):
-        n = int(nrow[t])
-        w = min(h, n)
-        nxt, prv = cont(t, n - 1, 0, 1), cont(t, 0, n - 1, -1)
-        for X, v in zip(out, arrays):
-            if nxt >= 0:
-                X[t, h + n : h + n + w] = v[nxt, :w]
-            if prv >= 0:
-                pn = int(nrow[prv])
-                X[t, h - w : h] = v[prv, pn - w : pn]
-        if nxt >= 0:
-            a[t, h + n : h + n + w] += lmarch[t]
-        else:
-            m[t, h + n : h + n + w] = 0.0
-        if prv >= 0:
-            a[t, h - w : h] -= lmarch[t]
-        else:
-            m[t, h - w : h] = 0.0
-    return out
+    gen = np.asarray(topo.genus, np.int64)
+    tkey = gen * (int(loops.loop.max(initial=0)) + 1) + loops.loop
+    _, tt = np.unique(tkey, return_inverse=True)  # torus tow of every specimen tow
+    nT = int(tt.max()) + 1 if nt else 0
+    R_T = np.zeros(nT, np.int64)
+    R_T[tt] = loops.length
+    Rm = int(R_T.max(initial=1))
+    pos = np.zeros((nt, ns), np.int64)
+    nom = np.zeros((nt, ns))
+    for m in range(nt):
+        nm = tow_geometry(topo, g, m)[3]
+        nom[m, : len(nm)] = nm
+        pos[m, : len(nm)] = loops.position[m]
+    L_t = np.where(tax == 0, float(topo.size[1]), float(topo.size[0]))
+    da_t = np.where(tax == 0, g.dx, g.dy)
+    inc_t = np.where(len(x) > 1, nom[:, 1] - nom[:, 0], 0.0)  # nominal shift per row (linear)
+    # the loop's nominal line: t0 + p * inc, t0 from a tow at position 0 of the loop (or any p)
+    L_T, da_T, inc_T, t0_T = np.zeros(nT), np.zeros(nT), np.zeros(nT), np.zeros(nT)
+    for m in range(nt):
+        T = tt[m]
+        L_T[T], da_T[T], inc_T[T] = L_t[m], da_t[m], inc_t[m]
+        t0_T[T] = nom[m, 0] - pos[m, 0] * inc_t[m]
+    axis = tax[occ.tow]
+    r = np.where(axis == 0, occ.i, occ.j).astype(np.int64)
+    trans = np.where(axis == 0, y[occ.j], x[occ.i])
+    T_r = tt[occ.tow]
+    p_r = pos[occ.tow, r]
+    Lr = L_T[T_r]
+    line = t0_T[T_r] + p_r * inc_T[T_r]
+    tl = line + np.mod(trans - line + 0.5 * Lr, Lr) - 0.5 * Lr
+    t = occ.zhi - occ.zlo
+    zm = 0.5 * (occ.zhi + occ.zlo)
+    key = T_r * Rm + p_r
+    W = np.bincount(key, weights=t, minlength=nT * Rm).reshape(nT, Rm)
+    Ct = np.bincount(key, weights=t * tl, minlength=nT * Rm).reshape(nT, Rm)
+    Cz = np.bincount(key, weights=t * zm, minlength=nT * Rm).reshape(nT, Rm)
+    here = W > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        Ct = np.where(here, Ct / np.where(here, W, 1), 0.0)
+        Cz = np.where(here, Cz / np.where(here, W, 1), 0.0)
+    p = np.arange(Rm)[None, :]
+    Rc = np.maximum(R_T, 1)[:, None]
+    S0 = np.zeros((nT, Rm))
+    S1, S2, St, Sat, Sz, Saz = (np.zeros((nT, Rm)) for _ in range(6))
+    rows = np.arange(nT)[:, None]
+    for k in range(-window, window + 1):
+        q = p + k
+        wrap = np.floor_divide(q, Rc)
+        qq = q - wrap * Rc
+        mk = here[rows, qq].astype(float)
+        ak = (p + k) * da_T[:, None]  # the marching coordinate runs on around the loop
+        tk = Ct[rows, qq] + wrap * (R_T * inc_T)[:, None]
+        zk = Cz[rows, qq]
+        S0 += mk
+        S1 += mk * ak
+        S2 += mk * ak * ak
+        St += mk * tk
+        Sat += mk * ak * tk
+        Sz += mk * zk
+        Saz += mk * ak * zk
+    den = S0 * S2 - S1 * S1
+    ok = (S0 >= 2) & (den > 1e-300)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sl_t = np.where(ok, (S0 * Sat - S1 * St) / np.where(ok, den, 1.0), np.nan)
+        sl_z = np.where(ok, (S0 * Saz - S1 * Sz) / np.where(ok, den, 1.0), np.nan)
+    # back to (tow, row); presence is the tow's own
+    tkey_r = occ.tow.astype(np.int64) * ns + r
+    present = (np.bincount(tkey_r, weights=t, minlength=nt * ns) > 0).reshape(nt, ns)
+    okm = ok[tt[:, None], pos]
+    d = np.asarray(topo.tow_direction, float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        nominal = np.where(tax == 0, d[:, 1] / d[:, 0], d[:, 0] / d[:, 1])
+    st = np.where(okm, sl_t[tt[:, None], pos], nominal[:, None])
+    sz = np.where(okm, sl_z[tt[:, None], pos], 0.0)
+    out = np.empty((nt, ns, 3))
+    ax0 = (tax == 0)[:, None]
+    out[..., 0] = np.where(ax0, 1.0, st)
+    out[..., 1] = np.where(ax0, st, 1.0)
+    out[..., 2] = sz
+    out /= np.linalg.norm(out, axis=2, keepdims=True)
+    out[~present] = np.nan
+    return out, present
 
 
 def _sorted(occ: Occupancy, nx: int, ny: int) -> Occupancy:
