@@ -8,10 +8,10 @@ if and only if no correction step (edge retreat, cycles, z-ordering, smoothing) 
 end.  Before the wrap-around the differences reached 0.5-4 um at about 1 100 of the plain weave's
 1 600 grid points (open-ended smoothing; the RMSD rescaling per specimen tow).
 
-The trial discretisation itself tiles only where no tow section is cut by a side face (a tow
-reaching past a side face has its continuation on the opposite face only if its translate is one
-of the specimen's tows, which the compiler does not guarantee): the tests say where it does, and
-require exactness of the corrections there.
+A periodic specimen holds every torus section once, whole: a tow reaching past a side face has
+its part beyond the face in the box at the opposite face (as records of the specimen tow that
+continues it there, or of its own tow where no translate of it is a specimen tow), so the
+material of each genus is the sum of its torus sections' areas.
 """
 
 import numpy as np
@@ -23,11 +23,7 @@ from textile_dsl.generator import pipeline
 from textile_dsl.generator.grid import make_grid
 from textile_dsl.generator.trial import tow_geometry
 
-ROUND_OFF = 1e-12  # mm: the pipeline's arithmetic on translated inputs, nothing more
-
-#: architectures whose seed-3 periodic trial tiles exactly in both directions (no side-face cuts):
-#: the tests must see these exact, so that they cannot pass vacuously
-TILING = {"plain_weave", "hybrid_plain", "layer_to_layer", "angle_interlock_loose"}
+ROUND_OFF = 1e-10  # mm: the pipeline's arithmetic on translated inputs (measured <= 1.1e-12)
 
 
 def _tiled_trial(topo1, topo2, g1, g2, sec1, real_trial):
@@ -113,14 +109,9 @@ def _tile_mismatch(o1, o2, topo1, topo2, g1, g2):
 @pytest.mark.parametrize("cells2", [(2, 1), (1, 2)])
 def test_periodic_specimen_tiled_twice_has_no_seam(monkeypatch, name, cells2):
     s1, s2, topo1, topo2, g1, g2 = _pair(monkeypatch, name, cells2)
-    trial = _tile_mismatch(s1.trial, s2.trial, topo1, topo2, g1, g2)
-    if name in TILING:
-        assert trial <= ROUND_OFF
-    if trial <= ROUND_OFF:  # the trial tows tile: then so must the corrected specimen
-        assert _tile_mismatch(s1.occ, s2.occ, topo1, topo2, g1, g2) <= ROUND_OFF
-        assert s1.stats.order_errors == 0 and s2.stats.order_errors == 0
-    else:  # tows cut by a side face whose translate is not a specimen tow: the gap is in the trial
-        assert name not in TILING
+    assert _tile_mismatch(s1.trial, s2.trial, topo1, topo2, g1, g2) <= ROUND_OFF
+    assert _tile_mismatch(s1.occ, s2.occ, topo1, topo2, g1, g2) <= ROUND_OFF
+    assert s1.stats.order_errors == 0 and s2.stats.order_errors == 0
 
 
 def test_open_chains_and_box_corrections_would_show_the_seam(monkeypatch):
@@ -148,16 +139,41 @@ def test_periodic_homogenization_of_the_tiled_specimen(monkeypatch, name):
     from textile_dsl.export.voxel_model import specimen_model
 
     s1, s2, topo1, topo2, g1, g2 = _pair(monkeypatch, name, (2, 1))
-    if _tile_mismatch(s1.trial, s2.trial, topo1, topo2, g1, g2) > ROUND_OFF:
-        assert name not in TILING
-        pytest.skip("a tow cut by a side face has no translate among the specimen's tows (trial step)")
     nz = 3
     m1 = specimen_model(s1, voxels=(g1.nx // 2, g1.ny // 2, nz))
     m2 = specimen_model(s2, voxels=(g2.nx // 2, g2.ny // 2, nz))
     n = m1.phase.shape[0]
     assert np.array_equal(m2.phase[:n], m1.phase) and np.array_equal(m2.phase[n:], m1.phase)
-    np.testing.assert_allclose(m2.fibre[n:], m1.fibre, atol=1e-9)  # unit vectors from z differences
+    # unit vectors from centroid slopes; 1e-6 since the triaxial braid's nominal lines repeat only
+    # to 1e-7 mm (its cell width has 8 digits)
+    np.testing.assert_allclose(m2.fibre[n:], m1.fibre, atol=1e-6)
     mats = materials_for(s1, None)
     r1 = homogenize(m1, mats, tol=1e-8)
     r2 = homogenize(m2, mats, tol=1e-8)
     np.testing.assert_allclose(r2.stiffness, r1.stiffness, rtol=1e-5, atol=1e-5 * np.abs(r1.stiffness).max())
+
+
+@pytest.mark.parametrize("name", bundled_names())
+def test_periodic_specimen_holds_every_torus_section_once(name):
+    """Per genus, the discrete area of the records (trial and corrected) is the sum of the areas A
+    of the distinct torus sections (genus, loop, position), to 1e-9: nothing clipped, nothing
+    twice."""
+    from textile_dsl.generator.trial import periodic_loops, trial_sections
+
+    topo = textile_dsl.compile(textile_dsl.load(name), cells=(1, 1))
+    g = make_grid(topo.size)
+    sec, _ = trial_sections(topo, g, np.random.SeedSequence(3), periodic=True)
+    loops = periodic_loops(topo, g)
+    gen = np.asarray(topo.genus)
+    pos = np.concatenate(loops.position)
+    key = np.stack([gen[sec.tow], loops.loop[sec.tow], pos], axis=1)
+    _, first = np.unique(key, axis=0, return_index=True)
+    want = np.bincount(gen[sec.tow[first]], sec.values[2][first], minlength=len(topo.genus_names))
+    spec = textile_dsl.generate(topo, rng=3, periodic=True, keep_trial=True)
+    n = np.asarray(topo.tow_normal)
+    ax = np.asarray(topo.tow_axis)
+    nperp = np.abs(np.where(ax == 0, n[:, 1], n[:, 0]))
+    dc = np.where(ax == 0, g.dy, g.dx)
+    for occ in (spec.trial, spec.occ):
+        got = np.bincount(gen[occ.tow], (occ.zhi - occ.zlo) * (dc * nperp)[occ.tow], minlength=len(want))
+        np.testing.assert_allclose(got, want, rtol=1e-9)
