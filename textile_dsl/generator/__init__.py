@@ -9,6 +9,8 @@ Modules (the pipeline's steps, Fig. 10 of Rinaldi et al. 2012):
 - :mod:`.cycles`: breaks rare O^(z) cycles among tows cohabiting a point (before z-ordering);
 - :mod:`.zorder`: z-ordering at multiply occupied points (3.3(c), 3.4(b)), vectorised;
 - :mod:`.smoothing`: constrained along-fibre smoothing of the corrections (3.4(c));
+- :mod:`.torus`: the torus of a periodic-deviation specimen (whole wrapped sections, neighbours
+  modulo the grid) for steps 2-5;
 - :mod:`.verify`: interpenetration / ordering checks;
 - :mod:`.pipeline`: :func:`generate`, the sequence of the steps above.
 """

@@ -17,6 +17,11 @@ Steps, in this order (each a function of its own module):
 
 No step looks at architecture or genus names: everything comes from O^(z), O^(rho),
 the tow list and the genera's profiles and statistics.
+
+With ``periodic=True`` (periodic-deviation specimens) steps 2-5 work on the torus
+(:mod:`.torus`): each torus section is discretised once, whole, its records wrapped into the box,
+and edge retreat and smoothing take their neighbourhoods modulo the grid, so the specimen is one
+period of a periodic textile (tiled, it has no seam).
 """
 
 from __future__ import annotations
