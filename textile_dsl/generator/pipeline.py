@@ -7,8 +7,9 @@ Steps, in this order (each a function of its own module):
 2. ``discretize``   elliptical sections -> z-intervals at grid points (Appendix A, area-conserving);
 3. ``edge_retreat`` rho-ordering of same-genus tows + linear z-dilation restoring section areas;
 4. ``zorder``       z-ordering at multiply occupied points, contiguous re-stacking
-                    (lengths and centre of mass unchanged), after ``cycles`` has removed the
-                    rare O^(z) cycles among cohabiting tows (thinnest edge sliver gives way);
+                    (lengths kept), after ``cycles`` has removed the rare O^(z) cycles among
+                    cohabiting tows (thinnest edge sliver gives way); sections are translated
+                    rigidly and each block anchored on its thinnest member (``section_shift``);
 5. ``smoothing``    modified moving-box smoothing of the z surfaces along the fibre direction,
                     constrained so that no interpenetration or ordering error can be re-created
                     and every contact of the z-ordering is kept;
@@ -37,6 +38,7 @@ from textile_dsl.generator.cycles import break_cycles
 from textile_dsl.generator.discretize import discretize
 from textile_dsl.generator.edge_retreat import edge_retreat
 from textile_dsl.generator.grid import make_grid
+from textile_dsl.generator.section_shift import zorder_sections
 from textile_dsl.generator.smoothing import CONTACT_TOL, smooth_surfaces
 from textile_dsl.generator.specimen import (
     CONTACT_ABUTMENT,
@@ -48,7 +50,7 @@ from textile_dsl.generator.specimen import (
 from textile_dsl.generator.torus import TorusWrap, abutment_tows, discretize_torus
 from textile_dsl.generator.trial import periodic_loops, trial_sections
 from textile_dsl.generator.verify import check_occupancy
-from textile_dsl.generator.zorder import size_classes, zorder
+from textile_dsl.generator.zorder import size_classes
 from textile_dsl.geometry import Z_TOL
 from textile_dsl.topology.topology import Topology
 
@@ -231,8 +233,7 @@ def generate(
     key, groups = info.pop("groups")  # one grouping by grid point for steps 4-6 (the records stay)
     del key  # the grouping is all that steps 4-6 read
     counters.update(info)
-    rec.zlo, rec.zhi, info = zorder(rec.zlo, rec.zhi, rec.tow, None, Oz, genus, groups=groups, copy=False)
-    counters.update(info)
+    counters.update(zorder_sections(rec, Oz, genus, groups))
     report("zorder", t)
     # 5. smoothing of the z surfaces along the fibres (constrained)
     t = time.perf_counter()

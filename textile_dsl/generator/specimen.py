@@ -83,6 +83,8 @@ class GenerationReport:
         Step 4a (O^(z) cycles among cohabiting tows).
     zorder_points, zorder_records_moved, zorder_rounds, zorder_unresolved : int
         Step 4 (z-ordering; ``zorder_points`` are the points with errors).
+    zorder_sections_shifted : int
+        Step 4: sections translated rigidly by the z-ordering (:mod:`.section_shift`).
     smoothing_points_restored, smoothing_points_recorrected, smoothing_records_changed : int
         Step 5 (constrained smoothing).
     order_errors : int
@@ -124,6 +126,7 @@ class GenerationReport:
     zorder_records_moved: int = 0
     zorder_rounds: int = 0
     zorder_unresolved: int = 0
+    zorder_sections_shifted: int = 0
     smoothing_points_restored: int = 0
     smoothing_points_recorrected: int = 0
     smoothing_records_changed: int = 0

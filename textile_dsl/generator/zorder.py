@@ -26,6 +26,9 @@ At each point (all steps vectorised over the points of a batch):
    its length unchanged, the block's centre of mass
    ``sum(zhi^2 - zlo^2) / (2 sum(zhi - zlo))`` unchanged.
 
+With ``anchor`` (:mod:`.section_shift`, issue 12) step 4 places each block on its anchor, the
+member of lowest priority, instead of keeping its centre of mass.
+
 The batch loops until no error is left (or a cap of k + 4 rounds; remaining errors,
 which need a cyclic O^(z) among cohabiting tows, are counted and reported).
 
@@ -114,8 +117,24 @@ def _closure(M: np.ndarray) -> np.ndarray:
     return M
 
 
-def _restack(lo, hi, O, G, M):
-    """Re-stack each nontrivial component of every point (arrays (P, k) / (P, k, k))."""
+def _anchors(ln, bid, prio):
+    """Per block: its anchor (the member of lowest priority with a positive length) and whether
+    it has one (:func:`zorder`'s ``anchor``); records sorted into blocks ``bid``."""
+    n = len(ln)
+    key = np.where(np.isfinite(prio) & (ln > Z_TOL), prio, np.inf)
+    first = np.lexsort((key, bid))
+    head = np.empty(n, bool)
+    head[0] = True
+    head[1:] = bid[first[1:]] != bid[first[:-1]]
+    pin = first[head]  # one member per block, blocks in order
+    return pin, np.isfinite(key[pin])
+
+
+def _restack(lo, hi, O, G, M, prio=None):
+    """Re-stack each nontrivial component of every point (arrays (P, k) / (P, k, k)).
+
+    ``prio`` (P, k): anchor priorities (:func:`zorder`), None for the centre-of-mass rule.
+    """
     P, k = lo.shape
     mid = 0.5 * (lo + hi)
     up = O == 1
@@ -154,6 +173,12 @@ def _restack(lo, hi, O, G, M):
     off = cs_ex[bstart][bid]
     new_lo = base[bid] + (cs_ex - off)
     new_hi = base[bid] + (cs - off)
+    if prio is not None:  # blocks with an anchor: stacked from the anchor's bottom, which stays
+        pin, ok = _anchors(ln, bid, prio.ravel()[o])
+        ok = ok[bid]
+        ref = cs_ex[pin][bid]
+        new_lo = np.where(ok, lo_s[pin][bid] + (cs_ex - ref), new_lo)
+        new_hi = np.where(ok, lo_s[pin][bid] + (cs - ref), new_hi)
     move = csize.ravel()[o] > 1
     lo_f, hi_f = lo.ravel().copy(), hi.ravel().copy()
     lo_f[o[move]] = new_lo[move]
@@ -161,7 +186,7 @@ def _restack(lo, hi, O, G, M):
     return lo_f.reshape(P, k), hi_f.reshape(P, k)
 
 
-def _two(zlo, zhi, tow, I, Oz, genus, info):
+def _two(zlo, zhi, tow, I, Oz, genus, info, anchor=None):
     """The common two-tow points, with 1-D arrays (no pair matrices); modifies zlo, zhi in place.
 
     Columns of ``I`` are sorted by mid-point.  A pair in error is re-stacked with the tow
@@ -185,8 +210,22 @@ def _two(zlo, zhi, tow, I, Oz, genus, info):
     centre = np.where(L > 0, m1 / np.where(L > 0, L, 1.0), 0.25 * (la + ha + lb + hb))
     base = centre - 0.5 * L
     len_bot = np.where(top_is_a, lenb, lena)
-    cut = base + len_bot
-    top = base + L
+    if anchor is not None:  # the anchor (lower priority, positive length) keeps its place
+        pa, pb = anchor[a], anchor[b]
+        p_top = np.where(top_is_a, pa, pb)
+        p_bot = np.where(top_is_a, pb, pa)
+        p_top = np.where(L - len_bot > Z_TOL, p_top, np.inf)
+        p_bot = np.where(len_bot > Z_TOL, p_bot, np.inf)
+        keep_bot = np.isfinite(p_bot) & (p_bot <= p_top)
+        keep_top = np.isfinite(p_top) & (p_top < p_bot)
+        lo_top = np.where(top_is_a, la, lb)
+        base = np.where(keep_bot, np.where(top_is_a, lb, la), base)
+        base = np.where(keep_top, lo_top - len_bot, base)
+        cut = np.where(keep_top, lo_top, base + len_bot)
+        top = np.where(keep_top, np.where(top_is_a, ha, hb), base + L)
+    else:
+        cut = base + len_bot
+        top = base + L
     zlo[a] = np.where(top_is_a, cut, base)
     zhi[a] = np.where(top_is_a, top, cut)
     zlo[b] = np.where(top_is_a, base, cut)
@@ -206,6 +245,7 @@ def zorder(
     *,
     groups=None,
     copy: bool = True,
+    anchor: np.ndarray | None = None,
 ):
     """Correct z-ordering errors at every multiply occupied grid point.
 
@@ -222,6 +262,11 @@ def zorder(
         :func:`group_points` of ``key``, when the caller has it (computed here otherwise).
     copy : bool
         Correct copies of ``zlo``, ``zhi`` (default); False corrects them in place.
+    anchor : ndarray (R,) of float, optional
+        Where the re-stacked block sits.  None (default): its centre of mass is unchanged
+        (Section 3.4(b)).  Else a priority per record (inf: never an anchor): the block's
+        member of lowest priority with a positive length keeps its interval and the others
+        are stacked contiguously on it (lengths kept), :mod:`.section_shift`.
 
     Returns
     -------
@@ -242,7 +287,7 @@ def zorder(
     zmid *= 0.5
     for k, I in size_classes(order, starts, sizes, zmid):
         if k == 2:
-            _two(zlo, zhi, tow, I, Oz, genus, info)
+            _two(zlo, zhi, tow, I, Oz, genus, info, anchor)
             continue
         T = tow[I]
         O = Oz[T[:, :, None], T[:, None, :]]
@@ -264,7 +309,8 @@ def zorder(
             touched[act] = True
             Ma = _closure(M[act] | E[bad])
             M[act] = Ma
-            lo[act], hi[act] = _restack(lo[act], hi[act], O[act], genus[T[act]], Ma)
+            prio = None if anchor is None else anchor[I[act]]
+            lo[act], hi[act] = _restack(lo[act], hi[act], O[act], genus[T[act]], Ma, prio)
         else:
             E = pair_errors(lo[act], hi[act], O[act])
             info["zorder_unresolved"] += int(E.any(axis=(1, 2)).sum())
