@@ -12,8 +12,10 @@ at zero nominal clearance), seeds ``0 .. N-1``, the generator procedure taking t
 * inside the elements of the exported solid mesh (``build_mesh``, default options): points of a
   7 x 7 lattice of every grid cell where two tows' elements overlap by more than 1e-9 mm
   (:func:`textile_dsl.export.overlap.solid_overlaps`), and the deepest such overlap;
-* counts of the corrections that make this hold: zero-length records, abutments and the
-  abutments meshed as a shared facet, wedges left out of a cell with two diagonals.
+* counts of the corrections that make this hold: zero-length records, abutments, the abutments
+  whose two tows O^(z) puts on opposite sides of a third tow lying between them at the point
+  (they do not meet there: no shared facet can exist), the abutments meshed as a shared facet,
+  wedges left out of a cell with two diagonals.
 
 Usage::
 
@@ -50,6 +52,7 @@ FIELDS = (
     "untagged",
     "tagged_apart",
     "abutments",
+    "separated",
     "facets",
     "samples",
     "element_overlaps",
@@ -77,6 +80,43 @@ def _untagged(spec, tol=1e-9):
     c = spec.contacts[spec.contacts[:, 4] == 1].astype(np.int64)
     tagged = ids(c[:, 0], c[:, 1], c[:, 2], c[:, 3])
     return int(len(np.setdiff1d(found, tagged))), int(len(np.setdiff1d(tagged, found))), int(len(tagged))
+
+
+def _separated(spec) -> int:
+    """Abutments whose two tows O^(z) puts on opposite sides of a third tow at the point.
+
+    At such a point a tow of positive length lies between the two zero-length markers (one
+    must be above it, the other below), so the two tows do not meet there and no shared facet
+    (Fig. 7(b)) can exist: :func:`textile_dsl.export.facets.abutment_facets` leaves them out.
+    """
+    c = spec.contacts[spec.contacts[:, 4] == 0].astype(np.int64)
+    if len(c) == 0:
+        return 0
+    occ = spec.occ
+    ny = len(spec.y)
+    Oz = spec.topology.Oz
+    key = occ.i.astype(np.int64) * ny + occ.j
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    pt = c[:, 2] * ny + c[:, 3]
+    s0, s1 = np.searchsorted(ks, pt, "left"), np.searchsorted(ks, pt, "right")
+    n = 0
+    for k in range(len(c)):
+        r = order[s0[k] : s1[k]]
+        ta, tb = c[k, 0], c[k, 1]
+        ra, rb = r[occ.tow[r] == ta], r[occ.tow[r] == tb]
+        if len(ra) == 0 or len(rb) == 0:
+            continue
+        za = min(occ.zlo[ra[0]], occ.zlo[rb[0]])
+        zb = max(occ.zhi[ra[0]], occ.zhi[rb[0]])
+        for q in r:
+            t = occ.tow[q]
+            if t in (ta, tb) or occ.zhi[q] - occ.zlo[q] <= 1e-12:
+                continue
+            if occ.zhi[q] > za and occ.zlo[q] < zb and Oz[ta, t] != 0 and Oz[ta, t] == -Oz[tb, t]:
+                n += 1
+                break
+    return n
 
 
 def _run(job):
@@ -113,6 +153,7 @@ def _run(job):
             "untagged": unt,
             "tagged_apart": apart,
             "abutments": int(np.count_nonzero(sp.contacts[:, 4] == 0)),
+            "separated": _separated(sp),
             "facets": mesh.facets,
             "samples": r.samples,
             "element_overlaps": r.overlapping,
@@ -168,7 +209,8 @@ def main(argv=None) -> int:
                 label = Path(name).stem + " (tests/data)" if name.endswith(".tex") else name
                 print(
                     f"{label:34s} {t['specimens']:5d} specimens {t['records']:10d} records "
-                    f"({t['zero_length']} zero-length, {t['abutments']} abutments, {t['facets']} facets) | "
+                    f"({t['zero_length']} zero-length, {t['abutments']} abutments, {t['separated']} separated by a tow, "
+                    f"{t['facets']} facets) | "
                     f"grid points: {t['overlaps']} overlaps, {t['order_errors']} order errors "
                     f"({t['zero_length_errors']} zero-length) in {t['pairs']} pairs | "
                     f"contacts: {t['contacts']} tagged, {t['untagged']} untagged, {t['tagged_apart']} apart | "
@@ -188,7 +230,8 @@ def main(argv=None) -> int:
         f"{T['overlaps']} interpenetrations and {T['order_errors']} order violations at grid points, "
         f"{T['element_overlaps']} interpenetrating samples inside elements, "
         f"{T['untagged']} untagged contacts of {T['contacts']}; "
-        f"{T['abutments']} abutments, {T['facets']} facets, {T['dropped_wedges']} wedges left out; "
+        f"{T['abutments']} abutments ({T['separated']} separated by a tow), {T['facets']} facets, "
+        f"{T['dropped_wedges']} wedges left out; "
         f"{time.perf_counter() - start:.0f} s wall, load {load1[0]:.2f}",
         flush=True,
     )
