@@ -24,7 +24,10 @@ row qualifies (dilation can create new overlaps on other rows' neighbours), at m
 Notes
 -----
 Vectorised over sections: candidate pairs by sorting sections by (genus, row, first
-column); cost O(S log S + shared points) per pass, S = number of sections.
+column); cost O(S log S + shared points) per pass, S = number of sections.  The dilation
+reads only the records of the retreated sections (gathered); the other records are
+re-centred (``mid -+ t/2``, their dilation factor being exactly 1) in one pass over
+blocks of records written straight into the new records.
 """
 
 from __future__ import annotations
@@ -44,48 +47,39 @@ MAX_PASSES = 12
 _BLOCK = 1 << 18
 
 
-def _section_blocks(count: np.ndarray, start: np.ndarray):
-    """(s0, s1, r0, r1): runs of whole sections holding about ``_BLOCK`` records each."""
-    S = len(count)
-    s0 = 0
-    while s0 < S:
-        s1 = max(int(np.searchsorted(start, start[s0] + _BLOCK, side="left")), s0 + 1)
-        r0 = int(start[s0])
-        yield s0, s1, r0, r0 + int(count[s0:s1].sum())
-        s0 = s1
-
-
-def _retreat_block(rec, s0, s1, r0, r1, new0, new1, cutL, cutR, changed, both, span, unwrapped=False):
-    """For records r0:r1 (sections s0:s1): section, kept, mid-point, thickness, dilation weight.
+def _retreat_records(rec, rs, ridx, new0, new1, cutL, cutR, changed, both, span, unwrapped=False):
+    """For records ``ridx`` (of sections ``rs``): kept, mid-point, thickness, dilation weight.
 
     ``unwrapped``: columns from the section offsets (a periodic specimen's sections keep columns
     in their own frame while the records' grid indices wrap around), not from the records.
     """
-    rs = segment_ids(rec.sec_count[s0:s1]) + s0
     if unwrapped:
-        col = rec.sec_col0[s0:s1].repeat(rec.sec_count[s0:s1]) + segment_offsets(rec.sec_count[s0:s1])
+        col = rec.sec_col0[rs] + (ridx - rec.sec_start[rs])
     else:
-        col = np.where(rec.sec_axis[rs] == 0, rec.j[r0:r1], rec.i[r0:r1])
-    keep = (col >= new0[rs]) & (col <= new1[rs])
-    zlo, zhi = rec.zlo[r0:r1], rec.zhi[r0:r1]
+        col = np.where(rec.sec_axis[rs] == 0, rec.j[ridx], rec.i[ridx])
+    n0, n1 = new0[rs], new1[rs]
+    keep = (col >= n0) & (col <= n1)
+    zlo, zhi = rec.zlo[ridx], rec.zhi[ridx]
     mid = 0.5 * (zlo + zhi)
     t = zhi - zlo
     # zero-length intervals at the abutment points
-    facet = (cutL[rs] & (col == new0[rs])) | (cutR[rs] & (col == new1[rs]))
+    cl = cutL[rs]
+    facet = (cl & (col == n0)) | (cutR[rs] & (col == n1))
     t = np.where(facet, 0.0, t)
     # dilation weights
+    sp = span[rs]
     w = np.where(
         both[rs],
         1.0,
         np.where(
-            cutL[rs],
-            (new1[rs] - col) / np.where(span[rs] > 0, span[rs], 1.0),
-            (col - new0[rs]) / np.where(span[rs] > 0, span[rs], 1.0),
+            cl,
+            (n1 - col) / np.where(sp > 0, sp, 1.0),
+            (col - n0) / np.where(sp > 0, sp, 1.0),
         ),
     )
-    w = np.where(span[rs] > 0, w, 1.0)
+    w = np.where(sp > 0, w, 1.0)
     w = np.where(changed[rs] & keep, w, 0.0)
-    return rs, keep, mid, t, w
+    return keep, mid, t, w
 
 
 def same_genus_pairs(rec: Records, genus: np.ndarray, Orho: np.ndarray):
@@ -272,30 +266,38 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
         span = np.maximum(new1 - new0, 0).astype(float)
         both = cutL & cutR
         start_all = rec.sec_start
-        nzs = rec.sec_count > 0
+        # the records of the retreated sections, gathered (a few per cent of all records): their
+        # kept thickness and its dilation weight summed per section (segments of whole sections,
+        # so the same sums as over all records), then their dilated intervals
+        cs = np.flatnonzero(changed & (rec.sec_count > 0))
+        cnt = rec.sec_count[cs]
+        rs = np.repeat(cs, cnt)
+        ridx = segment_offsets(cnt) + np.repeat(start_all[cs], cnt)
+        keep, mid, t, w = _retreat_records(
+            rec, rs, ridx, new0, new1, cutL, cutR, changed, both, span, wrap is not None
+        )
         sum_t = np.zeros(S)
         sum_tw = np.zeros(S)
-        blocks = list(_section_blocks(rec.sec_count, start_all))
-        # pass 1 over the records (in blocks of whole sections): kept thickness and its dilation
-        # weight summed per section
-        n_keep = 0
-        for s0, s1, r0, r1 in blocks:
-            rs, keep, _mid, t, w = _retreat_block(
-                rec, s0, s1, r0, r1, new0, new1, cutL, cutR, changed, both, span, wrap is not None
-            )
+        if len(ridx):
+            loc = np.zeros(len(cs), np.int64)
+            np.cumsum(cnt[:-1], out=loc[1:])
             tk = np.where(keep, t, 0.0)
-            n_keep += int(np.count_nonzero(keep))
-            sel = nzs[s0:s1]
-            if r1 > r0:
-                loc = start_all[s0:s1][sel] - r0
-                sum_t[s0:s1][sel] = np.add.reduceat(tk, loc)
-                sum_tw[s0:s1][sel] = np.add.reduceat(tk * w, loc)
+            sum_t[cs] = np.add.reduceat(tk, loc)
+            sum_tw[cs] = np.add.reduceat(tk * w, loc)
+            del tk
         target = rec.sec_area / (rec.sec_dc * rec.sec_nperp)
         cfac = np.zeros(S)
         okd = changed & (sum_tw > 0)
         cfac[okd] = (target[okd] - sum_t[okd]) / sum_tw[okd]
         info["edge_retreat_area_unrestored"] += int(np.count_nonzero(changed & ~(sum_tw > 0)))
-        # pass 2: dilated intervals of the kept records, written straight into the new records
+        t_new = t * (1.0 + cfac[rs] * w)
+        c_lo, c_hi = mid - 0.5 * t_new, mid + 0.5 * t_new
+        del mid, t, w, t_new, rs
+        R = len(rec.tow)
+        n_keep = R - int(np.count_nonzero(~keep))
+        # every record: the interval re-centred on its mid-point (for a section not retreated the
+        # factor is exactly 1: t * (1 + 0 * 0) = t), the retreated sections' records patched in,
+        # the dropped ones left out; written straight into the new records, in blocks
         out = Records(
             np.empty(n_keep, rec.tow.dtype),
             np.empty(n_keep, rec.i.dtype),
@@ -312,18 +314,38 @@ def edge_retreat(rec: Records, genus: np.ndarray, Orho: np.ndarray, wrap=None):
             rec.sec_dc,
         )
         o0 = 0
-        for s0, s1, r0, r1 in blocks:
-            rs, keep, mid, t, w = _retreat_block(
-                rec, s0, s1, r0, r1, new0, new1, cutL, cutR, changed, both, span, wrap is not None
-            )
-            t_new = t * (1.0 + cfac[rs] * w)
-            o1 = o0 + int(np.count_nonzero(keep))
-            out.tow[o0:o1] = rec.tow[r0:r1][keep]
-            out.i[o0:o1] = rec.i[r0:r1][keep]
-            out.j[o0:o1] = rec.j[r0:r1][keep]
-            out.zlo[o0:o1] = (mid - 0.5 * t_new)[keep]
-            out.zhi[o0:o1] = (mid + 0.5 * t_new)[keep]
+        for r0 in range(0, R, _BLOCK):
+            r1 = min(r0 + _BLOCK, R)
+            zl, zh = rec.zlo[r0:r1], rec.zhi[r0:r1]
+            m = zl + zh
+            m *= 0.5
+            half = zh - zl
+            half *= 0.5
+            blo, bhi = m - half, np.add(m, half, out=m)
+            del half
+            c0, c1 = np.searchsorted(ridx, (r0, r1))
+            here = ridx[c0:c1] - r0
+            blo[here] = c_lo[c0:c1]
+            bhi[here] = c_hi[c0:c1]
+            kb = keep[c0:c1]
+            if kb.all():
+                o1 = o0 + (r1 - r0)
+                out.tow[o0:o1] = rec.tow[r0:r1]
+                out.i[o0:o1] = rec.i[r0:r1]
+                out.j[o0:o1] = rec.j[r0:r1]
+                out.zlo[o0:o1] = blo
+                out.zhi[o0:o1] = bhi
+            else:
+                kk = np.ones(r1 - r0, bool)
+                kk[here] = kb
+                o1 = o0 + int(np.count_nonzero(kk))
+                out.tow[o0:o1] = rec.tow[r0:r1][kk]
+                out.i[o0:o1] = rec.i[r0:r1][kk]
+                out.j[o0:o1] = rec.j[r0:r1][kk]
+                out.zlo[o0:o1] = blo[kk]
+                out.zhi[o0:o1] = bhi[kk]
             o0 = o1
+        del c_lo, c_hi, keep, ridx
         rec = out
     abut_arr = np.concatenate(abut).astype(np.int32) if abut else np.zeros((0, 4), np.int32)
     return rec, abut_arr, info

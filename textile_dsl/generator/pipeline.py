@@ -110,20 +110,50 @@ def _contacts(tow, i, j, zlo, zhi, groups):
 
     Touching is within :data:`~.smoothing.CONTACT_TOL`; a zero-length record between two
     touching tows (an abutment marker on their contact) does not hide their contact.
+
+    Notes
+    -----
+    Per class of points with k records: the records are gathered once as (P, k) arrays and
+    sorted along each row (stably, by ``zlo + 1e-6 zhi``, zero-length records last), so no
+    full-length key or thickness array is built and the pairs read the sorted rows.
     """
     order, starts, sizes = groups
     out = []
-    thick = zhi - zlo
-    zkey = np.where(thick > Z_TOL, zlo + 1e-6 * zhi, np.inf)  # zero-length records sort last
-    for _k, I in size_classes(order, starts, sizes, zkey):
-        a, b = I[:, :-1].ravel(), I[:, 1:].ravel()
-        mat = (thick[a] > Z_TOL) & (thick[b] > Z_TOL)
-        touch = mat & (np.abs(zlo[b] - zhi[a]) <= CONTACT_TOL) & (tow[a] != tow[b])
-        a, b = a[touch], b[touch]
-        out.append(np.stack([tow[a], tow[b], i[a], j[a], np.full(len(a), CONTACT_Z)], axis=1))
+    for k, I in size_classes(order, starts, sizes):
+        lo, hi = zlo[I], zhi[I]
+        mat = (hi - lo) > Z_TOL
+        zk = 1e-6 * hi
+        zk += lo
+        zk[~mat] = np.inf  # zero-length records sort last
+        if k == 2:  # a stable sort of two: swap where the second is strictly lower
+            srt = np.broadcast_to(np.arange(2), (len(I), 2)).copy()
+            srt[zk[:, 1] < zk[:, 0]] = (1, 0)
+        else:
+            srt = np.argsort(zk, axis=1, kind="stable")
+        del zk
+        del mat
+        srt += np.arange(0, srt.size, k)[:, None]  # flat positions: one gather per array
+        I = I.ravel().take(srt)  # one array at a time: each unsorted one is freed at once
+        lo = lo.ravel().take(srt)
+        hi = hi.ravel().take(srt)
+        del srt
+        mat = (hi - lo) > Z_TOL
+        T = tow[I]
+        touch = mat[:, :-1] & mat[:, 1:]
+        touch &= np.abs(lo[:, 1:] - hi[:, :-1]) <= CONTACT_TOL
+        touch &= T[:, :-1] != T[:, 1:]
+        rows, cols = np.nonzero(touch)  # row-major: the pairs in point order, bottom to top
+        a = I[rows, cols]
+        c = np.empty((len(a), 5), np.int32)
+        c[:, 0] = T[rows, cols]
+        c[:, 1] = T[rows, cols + 1]
+        c[:, 2] = i[a]
+        c[:, 3] = j[a]
+        c[:, 4] = CONTACT_Z
+        out.append(c)
     if not out:
         return np.zeros((0, 5), np.int32)
-    return np.concatenate(out).astype(np.int32)
+    return np.concatenate(out)
 
 
 def _sorted_occupancy(rec, g) -> Occupancy:

@@ -1,9 +1,12 @@
 """Step 4: z-ordering at multiply occupied grid points (Sections 3.3(c), 3.4(b)).
 
-Records are grouped by grid point with one ``lexsort``; points with the same number k
-of cohabiting tows are processed together as (P, k) arrays and (P, k, k) pair matrices
-(k is small: 2-10), so there is no Python loop over grid points and the cost grows
-with the number of occupied points, not with tows^2.
+Records are grouped by grid point with one ``argsort``; points with the same number k
+of cohabiting tows are processed together (k is small: 2-10), so there is no Python loop
+over grid points and the cost grows with the number of occupied points, not with tows^2.
+A class is first screened pair by pair (:func:`point_errors`, 1-D arrays); only its points
+in error get pair matrices, in the transposed layout (k, P) / (k, k, P) (points along the
+contiguous last axis, so every array operation runs over long rows), and boolean matrix
+products and closures are written out over the k records (no float matrix products).
 
 At each point (all steps vectorised over the points of a batch):
 
@@ -15,7 +18,7 @@ At each point (all steps vectorised over the points of a batch):
    there, but it is the tow's boundary at that point and must be on its side of every other
    tow; re-stacking moves it (length 0) to its place in the stack.
 2. Subsets: the connected components of the error graph, accumulated over iterations
-   (a component matrix M, closed transitively by repeated boolean matrix products) —
+   (a component matrix M, closed transitively by Warshall's k steps) —
    step (iv): subsets that come to overlap after re-stacking merge and are redone.
 3. Order in a subset: a above b if O^(z)[a, b] = +1; for a same-genus pair, if some
    member c of the subset has a > c > b by O^(z) (or b > c > a), else their current
@@ -41,13 +44,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from textile_dsl._util import segment_ids
 from textile_dsl.geometry import Z_TOL
 
-__all__ = ["zorder", "group_points", "size_classes", "pair_errors"]
-
-#: points per block of the (P, k, k) pair arithmetic (bounds its float temporaries)
-_BLOCK = 32768
+__all__ = ["zorder", "group_points", "size_classes", "pair_errors", "point_errors", "row_order"]
 
 
 def group_points(key: np.ndarray):
@@ -76,8 +75,15 @@ def group_points(key: np.ndarray):
 
 
 def size_classes(order, starts, sizes, zkey=None, kmin=2):
-    """Yield (k, I) for each group size k >= kmin: I (P, k) record indices, rows sorted by ``zkey``."""
-    for k in np.unique(sizes[sizes >= kmin]):
+    """Yield (k, I) for each group size k >= kmin: I (P, k) record indices, rows sorted by ``zkey``.
+
+    Rows are sorted stably (records of equal ``zkey`` keep their order in ``order``); the
+    group sizes come in increasing order.
+    """
+    if len(sizes) == 0:
+        return
+    count = np.bincount(sizes)  # the group sizes present, without sorting the sizes
+    for k in np.flatnonzero(count[kmin:]) + kmin:
         k = int(k)
         I = order[starts[sizes == k][:, None] + np.arange(k, dtype=starts.dtype)]
         if zkey is not None and k == 2:  # a stable sort of two: swap where the second is strictly lower
@@ -86,35 +92,125 @@ def size_classes(order, starts, sizes, zkey=None, kmin=2):
             del z
             I[swap] = I[swap][:, ::-1]
         elif zkey is not None and k > 1:
-            I = np.take_along_axis(I, np.argsort(zkey[I], axis=1, kind="stable"), axis=1)
+            srt = np.argsort(zkey[I], axis=1, kind="stable")
+            srt += np.arange(0, srt.size, k)[:, None]  # flat positions (a faster take_along_axis)
+            I = I.ravel().take(srt)
+            del srt  # not kept alive in this frame while the caller works on I
         yield k, I
 
 
-def pair_errors(lo: np.ndarray, hi: np.ndarray, O: np.ndarray) -> np.ndarray:
-    """(P, k, k) error matrix: overlap, or violation of O^(z) (Eq. 6)."""
-    P, k = lo.shape
-    E = np.empty((P, k, k), bool)
-    # in blocks of points: the (P, k, k) float temporaries stay small (element-wise, same bits)
-    for a in range(0, P, _BLOCK):
-        b = min(a + _BLOCK, P)
-        lo_, hi_ = lo[a:b], hi[a:b]
-        lo_a, hi_b = lo_[:, :, None], hi_[:, None, :]
-        below = lo_a < hi_b - Z_TOL  # a starts below b's top
-        ov = below & below.transpose(0, 2, 1)  # and b below a's top: overlap (zero length included)
-        viol = (O[a:b] == 1) & below
-        np.bitwise_or(ov, viol, out=E[a:b])
-        E[a:b] |= viol.transpose(0, 2, 1)
-    E[:, np.arange(k), np.arange(k)] = False
+def _pair_errors_t(lo: np.ndarray, hi: np.ndarray, O: np.ndarray) -> np.ndarray:
+    """:func:`pair_errors` in the transposed layout: ``lo``, ``hi`` (k, P), ``O`` and result (k, k, P)."""
+    k = lo.shape[0]
+    below = lo[:, None, :] < (hi - Z_TOL)[None, :, :]  # a starts below b's top
+    E = below & below.transpose(1, 0, 2)  # and b below a's top: overlap (zero length included)
+    viol = O == 1
+    viol &= below
+    del below
+    E |= viol
+    E |= viol.transpose(1, 0, 2)
+    E[np.arange(k), np.arange(k)] = False
     return E
 
 
+def pair_errors(lo: np.ndarray, hi: np.ndarray, O: np.ndarray) -> np.ndarray:
+    """(P, k, k) error matrix: overlap, or violation of O^(z) (Eq. 6).
+
+    ``E[p, a, b]`` for records a, b of point p (``lo``, ``hi`` (P, k), ``O`` (P, k, k)): their
+    intervals overlap by more than ``Z_TOL`` (each starts below the other's top), or
+    ``O[p, a, b] = +1`` while a starts below b's top (or the same with a and b exchanged).
+    """
+    E = _pair_errors_t(np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T), O.transpose(1, 2, 0))
+    return np.ascontiguousarray(E.transpose(2, 0, 1))
+
+
+def point_errors(lo: np.ndarray, hi: np.ndarray, T: np.ndarray, Oz) -> np.ndarray:
+    """(P,) True where some pair of the point is in error: ``pair_errors(lo, hi, O).any(axis=(1, 2))``.
+
+    ``lo``, ``hi``, ``T`` (k, P): intervals and tows of the k records of each point (one row per
+    record position, the transposed layout).  Pair by pair (k (k - 1) / 2 pairs, 1-D arrays),
+    without the (P, k, k) matrices: the comparisons of :func:`pair_errors`, both O^(z) entries
+    of each pair looked up.
+    """
+    k, P = lo.shape
+    bad = np.zeros(P, bool)
+    top = hi - Z_TOL
+    for a in range(k):
+        for b in range(a + 1, k):
+            a_below = lo[a] < top[b]  # a starts below b's top
+            b_below = lo[b] < top[a]
+            err = a_below & b_below  # overlap (a zero-length record inside the other's included)
+            err |= (_lookup(Oz, T[a], T[b]) == 1) & a_below  # a must be above b
+            err |= (_lookup(Oz, T[b], T[a]) == 1) & b_below
+            bad |= err
+    return bad
+
+
+def _lookup(Oz, m: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """``Oz[m, n]`` (broadcast); for a dense array as one flat ``take`` (the same entries)."""
+    if isinstance(Oz, np.ndarray) and Oz.ndim == 2:
+        nt = Oz.shape[1]
+        flat = m.astype(np.intp) * nt + n  # broadcast: (k, 1, P) and (1, k, P) give (k, k, P)
+        return Oz.ravel().take(flat)
+    return Oz[m, n]
+
+
 def _closure(M: np.ndarray) -> np.ndarray:
-    k = M.shape[1]
-    steps = max(1, int(np.ceil(np.log2(max(k, 2)))))
-    for _ in range(steps):
-        Mf = M.astype(np.float32)
-        M = np.matmul(Mf, Mf) > 0
+    """Transitive closure of reflexive boolean relations, (k, k, P) (Warshall: k steps).
+
+    Step c ``M |= M[:, c] outer M[c, :]`` admits record c as an intermediate node; after all k
+    steps every path is closed.  Boolean arithmetic only: exactly the closure, whatever way
+    it is computed.
+    """
+    M = M.copy()
+    k = M.shape[0]
+    tmp = np.empty_like(M)
+    for c in range(k):
+        np.logical_and(M[:, c, None, :], M[None, c, :, :], out=tmp)
+        M |= tmp
     return M
+
+
+def _bool_matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Boolean product of (k, k, P) relations: ``out[a, b, p] = any_c A[a, c, p] & B[c, b, p]``."""
+    k = A.shape[0]
+    out = A[:, 0, None, :] & B[None, 0, :, :]
+    tmp = np.empty_like(out)
+    for c in range(1, k):
+        np.logical_and(A[:, c, None, :], B[None, c, :, :], out=tmp)
+        out |= tmp
+    return out
+
+
+def row_order(key: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Permutation sorting the records of every point by (``key``, ``z``, position), points kept.
+
+    ``key``, ``z`` (k, P): one row per record position (the transposed layout).  The result
+    indexes the point-major flattening ``x.T.ravel()`` (record a of point p at ``p k + a``) and
+    equals ``np.lexsort((z.T.ravel(), key.T.ravel(), point))`` (points in order, each sorted
+    stably by ``key`` then ``z``) for finite ``z``: it counts, for each record, the records of
+    its point that sort before it ((k, k, P) comparisons, no sort: k is small).  Any NaN in
+    ``z`` falls back to ``np.lexsort``.
+    """
+    k, P = key.shape
+    if P == 0 or np.isnan(z).any():
+        point = np.repeat(np.arange(P), k)
+        return np.lexsort((z.T.ravel(), key.T.ravel(), point))
+    ka, kb = key[:, None, :], key[None, :, :]
+    za, zb = z[:, None, :], z[None, :, :]
+    # [a, b]: b before a: lower key, or the same key and (lower z, or the same z and lower position)
+    before = zb < za
+    for a in range(1, k):
+        for b in range(a):
+            np.less_equal(z[b], z[a], out=before[a, b])
+    before &= kb == ka
+    before |= kb < ka
+    pos = before.sum(axis=1, dtype=np.intp)  # (k, P): rank of record a within its point
+    del before
+    pos += np.arange(0, P * k, k)
+    o = np.empty(P * k, np.intp)
+    o[pos.ravel()] = (np.arange(P)[None, :] * k + np.arange(k)[:, None]).ravel()
+    return o
 
 
 def _anchors(ln, bid, prio):
@@ -131,36 +227,54 @@ def _anchors(ln, bid, prio):
 
 
 def _restack(lo, hi, O, G, M, prio=None):
-    """Re-stack each nontrivial component of every point (arrays (P, k) / (P, k, k)).
+    """Re-stack each nontrivial component of every point: ``lo``, ``hi``, ``G`` (k, P); ``O``, ``M`` (k, k, P).
 
-    ``prio`` (P, k): anchor priorities (:func:`zorder`), None for the centre-of-mass rule.
+    ``prio`` (k, P): anchor priorities (:func:`zorder`), None for the centre-of-mass rule.
     """
-    P, k = lo.shape
+    k, P = lo.shape
     mid = 0.5 * (lo + hi)
     up = O == 1
-    upM = (up & M).astype(np.float32)
-    ind = np.matmul(upM, upM) > 0  # a > c > b with c in the component
-    same = G[:, :, None] == G[:, None, :]
-    indT = ind.transpose(0, 2, 1)
+    upM = up & M
+    ind = _bool_matmul(upM, upM)  # a > c > b with c in the component
+    del upM
+    same = G[:, None, :] == G[None, :, :]
+    indT = ind.transpose(1, 0, 2)
     det_above = np.where(same, ind & ~indT, up)
     det_below = np.where(same, indT & ~ind, O == -1)
-    ar = np.arange(k)
-    cur_above = (mid[:, :, None] > mid[:, None, :]) | (
-        (mid[:, :, None] == mid[:, None, :]) & (ar[:, None] > ar[None, :])
-    )
-    above = det_above | (~det_above & ~det_below & cur_above)
-    rank = (M & above).sum(axis=2)
-    label = np.argmax(M, axis=2)
-    csize = M.sum(axis=2)
-    pid = segment_ids(np.full(P, k))
-    o = np.lexsort((mid.ravel(), rank.ravel(), label.ravel(), pid))
-    lo_s, hi_s = lo.ravel()[o], hi.ravel()[o]
-    lab_s, pid_s = label.ravel()[o], pid[o]
+    del ind, indT, up, same
+    # current order: a above b if its mid-point is higher, or equal with a later position
+    cur_above = mid[:, None, :] > mid[None, :, :]
+    for a in range(1, k):
+        for b in range(a):
+            np.greater_equal(mid[a], mid[b], out=cur_above[a, b])
+    # det_above | (~det_above & ~det_below & cur_above), simplified (the same booleans)
+    cur_above &= ~det_below
+    above = np.logical_or(det_above, cur_above, out=cur_above)
+    del det_above, det_below
+    above &= M
+    rank = above.sum(axis=1, dtype=np.intp)  # (k, P)
+    del above
+    # label: the first member of the record's component (M is reflexive: a row is never empty)
+    label = np.full((k, P), k - 1, np.intp)
+    for b in range(k - 2, -1, -1):
+        label[M[:, b, :]] = b
+    csize = M.sum(axis=1, dtype=np.intp)
+    # sort each point's records by (component, rank, mid-point): label < k and rank < k
+    label_key = label * k
+    label_key += rank
+    o = row_order(label_key, mid)
+    del label_key, rank
+    lo_p, hi_p = lo.T.flatten(), hi.T.flatten()  # point-major copies (the input stays as it is)
+    lo_s, hi_s = lo_p[o], hi_p[o]
+    lab_s = label.T.ravel()[o]
     ln = hi_s - lo_s
     n = len(o)
+    # o keeps every point's k records together, in point order: a block (component) breaks at
+    # a change of label or at the first record of a point
     brk = np.empty(n, bool)
     brk[0] = True
-    brk[1:] = (lab_s[1:] != lab_s[:-1]) | (pid_s[1:] != pid_s[:-1])
+    np.not_equal(lab_s[1:], lab_s[:-1], out=brk[1:])
+    brk[::k] = True
     bstart = np.flatnonzero(brk)
     bid = np.cumsum(brk) - 1
     L = np.add.reduceat(ln, bstart)
@@ -168,31 +282,33 @@ def _restack(lo, hi, O, G, M, prio=None):
     mm = np.add.reduceat(0.5 * (hi_s + lo_s), bstart) / np.diff(np.append(bstart, n))
     centre = np.where(L > 0, m1 / np.where(L > 0, L, 1.0), mm)
     base = centre - 0.5 * L
+    # the running sum over all records of the call, as before (its rounding is part of the bytes)
     cs = np.cumsum(ln)
     cs_ex = np.concatenate([[0.0], cs[:-1]])
     off = cs_ex[bstart][bid]
     new_lo = base[bid] + (cs_ex - off)
     new_hi = base[bid] + (cs - off)
     if prio is not None:  # blocks with an anchor: stacked from the anchor's bottom, which stays
-        pin, ok = _anchors(ln, bid, prio.ravel()[o])
+        pin, ok = _anchors(ln, bid, prio.T.ravel()[o])
         ok = ok[bid]
         ref = cs_ex[pin][bid]
         new_lo = np.where(ok, lo_s[pin][bid] + (cs_ex - ref), new_lo)
         new_hi = np.where(ok, lo_s[pin][bid] + (cs - ref), new_hi)
-    move = csize.ravel()[o] > 1
-    lo_f, hi_f = lo.ravel().copy(), hi.ravel().copy()
-    lo_f[o[move]] = new_lo[move]
-    hi_f[o[move]] = new_hi[move]
-    return lo_f.reshape(P, k), hi_f.reshape(P, k)
+    move = csize.T.ravel()[o] > 1
+    dst = o[move]
+    lo_p[dst] = new_lo[move]
+    hi_p[dst] = new_hi[move]
+    return np.ascontiguousarray(lo_p.reshape(P, k).T), np.ascontiguousarray(hi_p.reshape(P, k).T)
 
 
-def _two(zlo, zhi, tow, I, Oz, genus, info, anchor=None):
+def _two(zlo, zhi, tow, It, Oz, genus, info, anchor=None):
     """The common two-tow points, with 1-D arrays (no pair matrices); modifies zlo, zhi in place.
 
-    Columns of ``I`` are sorted by mid-point.  A pair in error is re-stacked with the tow
-    that must be on top (O^(z) = +1, or the current upper one when indeterminate) above.
+    ``It`` (2, P): the two records of each point, sorted by mid-point.  A pair in error is
+    re-stacked with the tow that must be on top (O^(z) = +1, or the current upper one when
+    indeterminate) above.
     """
-    a, b = I[:, 0], I[:, 1]  # a: lower mid-point
+    a, b = It[0], It[1]  # a: lower mid-point
     la, ha, lb, hb = zlo[a], zhi[a], zlo[b], zhi[b]
     o = Oz[tow[a], tow[b]]
     a_below = la < hb - Z_TOL  # a starts below b's top
@@ -286,38 +402,61 @@ def zorder(
     zmid = np.add(zlo, zhi)
     zmid *= 0.5
     for k, I in size_classes(order, starts, sizes, zmid):
+        It = np.ascontiguousarray(I.T)  # the transposed layout: one row per record position
+        del I
         if k == 2:
-            _two(zlo, zhi, tow, I, Oz, genus, info, anchor)
+            _two(zlo, zhi, tow, It, Oz, genus, info, anchor)
             continue
-        T = tow[I]
-        O = Oz[T[:, :, None], T[:, None, :]]
-        lo, hi = zlo[I], zhi[I]  # zlo[I], zhi[I] keep the values before this class's corrections
-        touched = np.zeros(len(I), bool)
-        M = np.broadcast_to(np.eye(k, dtype=bool), (len(I), k, k)).copy()
-        act = np.arange(len(I))
-        first = True
+        T = tow[It]
+        lo, hi = zlo[It], zhi[It]  # they keep the values before this class's corrections
+        bad = point_errors(lo, hi, T, Oz)
+        npts = int(np.count_nonzero(bad))
+        info["zorder_points"] += npts
+        if npts == 0:
+            continue
+        # only the points in error at the start are ever re-stacked: work on that subset (every
+        # later round's points are among them), with its (k, k, P) pair matrices
+        if npts < len(bad):
+            # compress keeps the (k, P) rows contiguous (a mask index would give point-major order)
+            It, lo, hi, T = (np.compress(bad, x, axis=1) for x in (It, lo, hi, T))
+        O = _lookup(Oz, T[:, None, :], T[None, :, :])
+        G = genus[T]
+        del T
+        E = _pair_errors_t(lo, hi, O)
+        # components of the error graph, accumulated over the rounds (reflexive)
+        M = E
+        M[np.arange(k), np.arange(k)] = True
+        act = np.arange(npts)  # points of the subset still in error
         for rnd in range(k + 4):
-            E = pair_errors(lo[act], hi[act], O[act])
-            bad = E.any(axis=(1, 2))
-            if first:
-                info["zorder_points"] += int(bad.sum())
-                first = False
+            info["zorder_rounds"] = max(info["zorder_rounds"], rnd + 1)
+            if rnd == 0:  # all points of the subset: no gathers
+                M = _closure(M)
+                lo0, hi0 = lo, hi  # _restack returns new arrays: these keep the values before
+                lo, hi = _restack(lo, hi, O, G, M, None if anchor is None else anchor[It])
+                E = _pair_errors_t(lo, hi, O)
+            else:
+                # np.take keeps the points along the contiguous last axis
+                Ma = _closure(np.take(M, act, axis=2) | E)
+                M[:, :, act] = Ma
+                O_a = np.take(O, act, axis=2)
+                prio = None if anchor is None else anchor[np.take(It, act, axis=1)]
+                lo_a, hi_a = _restack(
+                    np.take(lo, act, axis=1), np.take(hi, act, axis=1), O_a, np.take(G, act, axis=1), Ma, prio
+                )
+                lo[:, act], hi[:, act] = lo_a, hi_a
+                E = _pair_errors_t(lo_a, hi_a, O_a)
+                del Ma, lo_a, hi_a, O_a
+            bad = np.any(E, axis=(0, 1))
             act = act[bad]
             if len(act) == 0:
                 break
-            info["zorder_rounds"] = max(info["zorder_rounds"], rnd + 1)
-            touched[act] = True
-            Ma = _closure(M[act] | E[bad])
-            M[act] = Ma
-            prio = None if anchor is None else anchor[I[act]]
-            lo[act], hi[act] = _restack(lo[act], hi[act], O[act], genus[T[act]], Ma, prio)
+            E = np.compress(bad, E, axis=2)
         else:
-            E = pair_errors(lo[act], hi[act], O[act])
-            info["zorder_unresolved"] += int(E.any(axis=(1, 2)).sum())
+            info["zorder_unresolved"] += len(act)
         del E, O, M
-        It = I[touched]  # only re-stacked points can have moved records
-        moved = (lo[touched] != zlo[It]) | (hi[touched] != zhi[It])
-        info["zorder_records_moved"] += int(moved.sum())
-        zlo[It] = lo[touched]
-        zhi[It] = hi[touched]
+        moved = (lo != lo0) | (hi != hi0)
+        del lo0, hi0
+        info["zorder_records_moved"] += int(np.count_nonzero(moved))
+        zlo[It] = lo
+        zhi[It] = hi
     return zlo, zhi, info
