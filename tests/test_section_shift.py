@@ -12,7 +12,7 @@ from textile_dsl.generator.grid import make_grid
 from textile_dsl.generator.section_shift import zorder_sections
 from textile_dsl.generator.trial import trial_sections
 from textile_dsl.generator.verify import check_occupancy
-from textile_dsl.generator.zorder import group_points, zorder
+from textile_dsl.generator.zorder import ANCHOR_TOL, group_points, zorder
 
 
 def test_zorder_anchor_keeps_the_anchor_and_stacks_the_others_on_it():
@@ -40,6 +40,32 @@ def test_zorder_anchor_keeps_the_anchor_and_stacks_the_others_on_it():
     b = zorder(lo, hi, np.arange(2), np.zeros(2, np.int64), Oz, genus)
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
+
+
+@pytest.mark.parametrize("k", [2, 3])
+def test_priorities_closer_than_the_tolerance_are_a_tie_won_by_the_lowest(k):
+    """Equal nominal thicknesses differ by round-off (1e-17 mm), which differs between a specimen
+    and its tiling: within ANCHOR_TOL they are a tie, and the lowest member keeps its place,
+    whichever way the round-off goes."""
+    Oz = np.array([[0, 1, 1], [-1, 0, 1], [-1, -1, 0]], np.int8)  # 0 above 1 above 2
+    genus = np.arange(3)
+    lo, hi = np.array([0.9, 0.0, -0.9])[:k], np.array([1.9, 1.0, 0.1])[:k]
+    low = k - 1  # the lowest record (tow k - 1 is below the others)
+    results = []
+    for eps in (1e-17, -1e-17, 0.4 * ANCHOR_TOL, -0.4 * ANCHOR_TOL):
+        prio = np.full(k, 0.1)
+        prio[low] += eps
+        nlo, nhi, _ = zorder(lo, hi, np.arange(k), np.zeros(k, np.int64), Oz, genus, anchor=prio)
+        assert nlo[low] == lo[low] and nhi[low] == pytest.approx(hi[low], abs=1e-15)  # it stays
+        results.append((nlo, nhi))
+    for nlo, nhi in results[1:]:
+        np.testing.assert_array_equal(nlo, results[0][0])
+        np.testing.assert_array_equal(nhi, results[0][1])
+    # a real difference (above the tolerance) still decides
+    prio = np.full(k, 0.1)
+    prio[0] -= 10 * ANCHOR_TOL
+    nlo, nhi, _ = zorder(lo, hi, np.arange(k), np.zeros(k, np.int64), Oz, genus, anchor=prio)
+    assert nlo[0] == lo[0] and nhi[0] == pytest.approx(hi[0], abs=1e-15)
 
 
 def _two_tows(tilt):
@@ -127,7 +153,8 @@ def test_locally_thinnest_sections_move_rigidly(name):
         other = np.where(ismin & (nmin[pt] == 1), tmin2[pt], tmin[pt])  # thinnest other section
         alone = sizes[pt] == 1
         below = np.ones(S, bool)
-        np.logical_and.at(below, rs[recs], alone | (thick[rs[recs]] < other))
+        # thinner by more than the tie tolerance (closer priorities are a tie: zorder.ANCHOR_TOL)
+        np.logical_and.at(below, rs[recs], alone | (thick[rs[recs]] < other - ANCHOR_TOL))
         d = rec.zlo - lo0
         mx, mn = np.full(S, -np.inf), np.full(S, np.inf)
         np.maximum.at(mx, rs, d)
@@ -137,5 +164,7 @@ def test_locally_thinnest_sections_move_rigidly(name):
         assert np.all(mx[cand] - mn[cand] <= 1e-12), name
         n_rigid += int(cand.sum())
         n_moved += int(moved.sum())
-    if name.startswith("angle_interlock") or name in ("plain_weave", "satin_5", "twill_2_2"):
-        assert n_rigid > 0 and n_moved > 0  # the property is exercised where step 4 acts
+    # exercised where step 4 acts between sections of different thickness (in satin_5 and
+    # twill_2_2 every section has the same nominal thickness, so every contact is a tie)
+    if name.startswith("angle_interlock") or name == "plain_weave":
+        assert n_rigid > 0 and n_moved > 0

@@ -263,7 +263,7 @@ def generate(
     key, groups = info.pop("groups")  # one grouping by grid point for steps 4-6 (the records stay)
     del key  # the grouping is all that steps 4-6 read
     counters.update(info)
-    counters.update(zorder_sections(rec, Oz, genus, groups, rigid=torus is None))
+    counters.update(zorder_sections(rec, Oz, genus, groups))
     report("zorder", t)
     # 5. smoothing of the z surfaces along the fibres (constrained)
     t = time.perf_counter()

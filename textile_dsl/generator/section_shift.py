@@ -43,7 +43,7 @@ from textile_dsl.generator.zorder import zorder
 __all__ = ["zorder_sections"]
 
 
-def zorder_sections(rec: Records, Oz, genus: np.ndarray, groups, rigid: bool = True) -> dict:
+def zorder_sections(rec: Records, Oz, genus: np.ndarray, groups) -> dict:
     """Z-order ``rec`` in place, translating sections rigidly and anchoring blocks on the thinnest.
 
     Parameters
@@ -55,10 +55,6 @@ def zorder_sections(rec: Records, Oz, genus: np.ndarray, groups, rigid: bool = T
     genus : ndarray (N_t,)
     groups : (order, starts, sizes)
         Records grouped by grid point (:func:`~.zorder.group_points`).
-    rigid : bool
-        False: the point-wise z-ordering alone (Section 3.4(b)); the generator uses it for
-        periodic (torus) specimens, whose sections wrap around the specimen, so that a tiled
-        specimen stays exactly periodic (the rigid translation is not yet made torus-aware).
 
     Returns
     -------
@@ -70,7 +66,7 @@ def zorder_sections(rec: Records, Oz, genus: np.ndarray, groups, rigid: bool = T
     lo0, hi0 = rec.zlo, rec.zhi
     lo1, hi1, info = zorder(lo0, hi0, rec.tow, None, Oz, genus, groups=groups, copy=True)
     moved = (lo1 != lo0) | (hi1 != hi0)
-    if not rigid or not moved.any():
+    if not moved.any():
         rec.zlo, rec.zhi = lo1, hi1
         info["zorder_sections_shifted"] = 0
         return info

@@ -46,7 +46,13 @@ import numpy as np
 
 from textile_dsl.geometry import Z_TOL
 
-__all__ = ["zorder", "group_points", "size_classes", "pair_errors", "point_errors", "row_order"]
+#: Anchor priorities (mean section thicknesses, mm) closer than this are a tie, decided by the
+#: stacking order (the lower member keeps its place).  Ours: far above the round-off of a mean
+#: (1e-16 mm), far below any real difference of thickness; without it, sections of equal nominal
+#: thickness were told apart by their round-off, which differs between a specimen and its tiling.
+ANCHOR_TOL = 1e-9
+
+__all__ = ["ANCHOR_TOL", "zorder", "group_points", "size_classes", "pair_errors", "point_errors", "row_order"]
 
 
 def group_points(key: np.ndarray):
@@ -214,16 +220,24 @@ def row_order(key: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 
 def _anchors(ln, bid, prio):
-    """Per block: its anchor (the member of lowest priority with a positive length) and whether
-    it has one (:func:`zorder`'s ``anchor``); records sorted into blocks ``bid``."""
+    """Per block: its anchor and whether it has one (:func:`zorder`'s ``anchor``).
+
+    The anchor is the member of lowest priority with a positive length, priorities within
+    :data:`ANCHOR_TOL` of the lowest being a tie won by the first member of the block (the
+    lowest in the stack).  ``ln``, ``bid``, ``prio``: the records sorted into blocks (``bid``
+    non-decreasing, members in stacking order).
+    """
     n = len(ln)
     key = np.where(np.isfinite(prio) & (ln > Z_TOL), prio, np.inf)
-    first = np.lexsort((key, bid))
     head = np.empty(n, bool)
     head[0] = True
-    head[1:] = bid[first[1:]] != bid[first[:-1]]
-    pin = first[head]  # one member per block, blocks in order
-    return pin, np.isfinite(key[pin])
+    np.not_equal(bid[1:], bid[:-1], out=head[1:])
+    bstart = np.flatnonzero(head)
+    low = np.minimum.reduceat(key, bstart)
+    cand = np.where(key <= low[bid] + ANCHOR_TOL, np.arange(n), n)
+    pin = np.minimum.reduceat(cand, bstart)  # one member per block, blocks in order
+    ok = np.isfinite(low)
+    return np.where(ok, pin, bstart), ok
 
 
 def _restack(lo, hi, O, G, M, prio=None):
@@ -332,8 +346,8 @@ def _two(zlo, zhi, tow, It, Oz, genus, info, anchor=None):
         p_bot = np.where(top_is_a, pb, pa)
         p_top = np.where(L - len_bot > Z_TOL, p_top, np.inf)
         p_bot = np.where(len_bot > Z_TOL, p_bot, np.inf)
-        keep_bot = np.isfinite(p_bot) & (p_bot <= p_top)
-        keep_top = np.isfinite(p_top) & (p_top < p_bot)
+        keep_bot = np.isfinite(p_bot) & (p_bot <= p_top + ANCHOR_TOL)  # a tie keeps the bottom
+        keep_top = np.isfinite(p_top) & ~keep_bot
         lo_top = np.where(top_is_a, la, lb)
         base = np.where(keep_bot, np.where(top_is_a, lb, la), base)
         base = np.where(keep_top, lo_top - len_bot, base)
