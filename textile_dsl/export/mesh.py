@@ -174,20 +174,26 @@ def section_tangents(spec: Specimen, occ: Occupancy, window: int = 2) -> tuple[n
         Sac = _window_sum(m * a * c, window)
         with np.errstate(invalid="ignore", divide="ignore"):
             slope[name] = np.where(ok, (S0 * Sac - S1 * Sc) / np.where(ok, den, 1.0), np.nan)
+    return _unit_tangents(topo, tax, ok, slope["t"], slope["z"], present), present
+
+
+def _unit_tangents(topo, tax, ok, slope_t, slope_z, present) -> np.ndarray:
+    """Unit tangents (N_t, rows, 3) from the slopes of the transverse coordinate and of z per unit
+    marching coordinate; the nominal direction where ``ok`` is False, NaN where not ``present``."""
     d = np.asarray(topo.tow_direction, float)
     # nominal slope of the transverse coordinate per unit marching coordinate
     with np.errstate(invalid="ignore", divide="ignore"):
         nominal = np.where(tax == 0, d[:, 1] / d[:, 0], d[:, 0] / d[:, 1])
-    st = np.where(ok, slope["t"], nominal[:, None])
-    sz = np.where(ok, slope["z"], 0.0)
-    T = np.empty((nt, ns, 3))
+    st = np.where(ok, slope_t, nominal[:, None])
+    sz = np.where(ok, slope_z, 0.0)
+    T = np.empty(st.shape + (3,))
     ax0 = (tax == 0)[:, None]
     T[..., 0] = np.where(ax0, 1.0, st)
     T[..., 1] = np.where(ax0, st, 1.0)
     T[..., 2] = sz
     T /= np.linalg.norm(T, axis=2, keepdims=True)
     T[~present] = np.nan
-    return T, present
+    return T
 
 
 def _torus_tangents(spec: Specimen, occ: Occupancy, window: int) -> tuple[np.ndarray, np.ndarray]:
@@ -282,19 +288,7 @@ def _torus_tangents(spec: Specimen, occ: Occupancy, window: int) -> tuple[np.nda
     tkey_r = occ.tow.astype(np.int64) * ns + r
     present = (np.bincount(tkey_r, weights=t, minlength=nt * ns) > 0).reshape(nt, ns)
     okm = ok[tt[:, None], pos]
-    d = np.asarray(topo.tow_direction, float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        nominal = np.where(tax == 0, d[:, 1] / d[:, 0], d[:, 0] / d[:, 1])
-    st = np.where(okm, sl_t[tt[:, None], pos], nominal[:, None])
-    sz = np.where(okm, sl_z[tt[:, None], pos], 0.0)
-    out = np.empty((nt, ns, 3))
-    ax0 = (tax == 0)[:, None]
-    out[..., 0] = np.where(ax0, 1.0, st)
-    out[..., 1] = np.where(ax0, st, 1.0)
-    out[..., 2] = sz
-    out /= np.linalg.norm(out, axis=2, keepdims=True)
-    out[~present] = np.nan
-    return out, present
+    return _unit_tangents(topo, tax, okm, sl_t[tt[:, None], pos], sl_z[tt[:, None], pos], present), present
 
 
 def _sorted(occ: Occupancy, nx: int, ny: int) -> Occupancy:
