@@ -145,3 +145,19 @@ def test_inputs_for_some_genera_reach_exactly_those_genera(name):
         tex = rewrite_profile_inputs(tex, profiles, arch)
         new = parse_architecture(tex, filename=arch.source_file)
         _same_model(new, with_inputs(arch, inputs, profiles))
+
+
+def test_profile_of_a_shared_block_gets_its_input_in_the_split_file():
+    """The edit of a statement of a shared block is made in the split text (its spans move)."""
+    text = SHARED.replace(
+        "stochastic z sigma 0.01 mm zeta 3 mm }\n  genus c",
+        "stochastic z sigma 0.01 mm zeta 3 mm\n               profile xi [1: 0.01, 3: -0.01] }\n  genus c",
+    )
+    arch = loads(text)
+    phi = np.array([0.0, 1.0, 2.0, 3.0])
+    profiles = {("a", "xi"): (phi, 0.001 * phi)}
+    tex = rewrite_profile_inputs(text, profiles, arch)
+    assert "genus b like a" in tex
+    new = loads(tex)
+    _same_model(new, with_inputs(arch, {}, profiles))
+    assert new.genus("b").profile("xi").points != new.genus("a").profile("xi").points

@@ -622,6 +622,26 @@ def rewrite_profiles(text: str, profiles: dict, per_line: int = 6) -> str:
     -----
     Linear in the length of the source and the number of points.
     """
+
+    def write(text, genus, stmt, gname, v, phi, vals):
+        indent = _block_indent(genus)
+        body = _points_text(phi, vals, v, indent, f"profile {v} ", per_line)
+        if stmt is not None:
+            return Edit(stmt.span, body), None
+        return None, indent + body + "   # calibrated"
+
+    return _edit_profiles(text, profiles, None, per_line, write)
+
+
+def _edit_profiles(text: str, profiles: dict, arch, per_line: int, write) -> str:
+    """``text`` with the curves of ``profiles`` written by ``write``, genera that take a changed
+    line through a template keeping theirs (:func:`_keep_profiles`).
+
+    ``write(text, genus, stmt, name, variable, phi, values)`` gives ``(edit or None, line or
+    None)``: an edit of the genus' ``profile`` statement ``stmt`` (None when the block has none)
+    in ``text`` (the source after shared blocks are split), or a line to add at the end of the
+    block.
+    """
     text, tree = _own_blocks(text, profiles)
     edits = []
     pending: dict = {}
@@ -629,14 +649,12 @@ def rewrite_profiles(text: str, profiles: dict, per_line: int = 6) -> str:
         genus = find_genus(tree, gname)
         if genus is None:
             raise OptionError(f"no genus {gname!r} in the source to rewrite")
-        indent = " " * (genus.span.column - 1 + 2)
-        body = _points_text(phi, vals, v, indent, f"profile {v} ", per_line)
-        stmt = find_profile(genus, v)
-        if stmt is not None:
-            edits.append(Edit(stmt.span, body))
-        else:
-            _add_line(pending, genus, indent + body + "   # calibrated")
-    _keep_profiles(text, tree, profiles, None, per_line, pending)
+        edit, line = write(text, genus, find_profile(genus, v), gname, v, phi, vals)
+        if edit is not None:
+            edits.append(edit)
+        if line is not None:
+            _add_line(pending, genus, line)
+    _keep_profiles(text, tree, profiles, arch, per_line, pending)
     return apply_edits(text, edits + _line_edits(text, pending))
 
 
@@ -745,29 +763,21 @@ def rewrite_profile_inputs(text: str, profiles: dict, arch=None, per_line: int =
     -----
     Linear in the length of the source and the number of points.
     """
-    text, tree = _own_blocks(text, profiles)
-    edits = []
-    pending: dict = {}
-    for (gname, v), (phi, vals) in profiles.items():
-        genus = find_genus(tree, gname)
-        if genus is None:
-            raise OptionError(f"no genus {gname!r} in the source to rewrite")
-        stmt = find_profile(genus, v)
+
+    def write(text, genus, stmt, gname, v, phi, vals):
         if stmt is not None:
             indent = " " * (stmt.span.column - 1 + 2)
-            edits.append(
-                profile_input_edit(text, stmt, _points_text(phi, vals, v, indent, "input ", per_line))
-            )
-            continue
+            given = _points_text(phi, vals, v, indent, "input ", per_line)
+            return profile_input_edit(text, stmt, given), None
         if arch is None:
             raise OptionError(f"genus {gname!r} has no 'profile {v}' statement to give an input curve")
-        indent = " " * (genus.span.column - 1 + 2)
+        indent = _block_indent(genus)
         target = _curve_text(arch.genus(gname).target_profile(v), v, indent, f"profile {v} ", per_line)
         given = _points_text(phi, vals, v, indent + "  ", "input ", per_line)
         note = f"# calibrated: the target {v} curve is the file's, the generator's input follows\n"
-        _add_line(pending, genus, indent + note + indent + target + "\n" + indent + "  " + given)
-    _keep_profiles(text, tree, profiles, arch, per_line, pending)
-    return apply_edits(text, edits + _line_edits(text, pending))
+        return None, indent + note + indent + target + "\n" + indent + "  " + given
+
+    return _edit_profiles(text, profiles, arch, per_line, write)
 
 
 def before_after_table(result: CalibrationResult) -> str:
