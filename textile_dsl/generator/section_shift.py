@@ -40,7 +40,28 @@ import numpy as np
 from textile_dsl.generator.discretize import Records
 from textile_dsl.generator.zorder import zorder
 
-__all__ = ["zorder_sections"]
+__all__ = ["BLOCK_RECORDS", "zorder_sections"]
+
+
+#: Records per block of the section sums (ours: bounds the temporaries; blocks end at section
+#: boundaries, so every section's sums are those of one pass; the results do not depend on it).
+BLOCK_RECORDS = 1 << 18
+
+
+def _section_blocks(sec_count: np.ndarray):
+    """(s0, s1, r0, r1): runs of whole sections s0..s1-1 owning records r0..r1-1, about
+    :data:`BLOCK_RECORDS` records each (a longer section is a run of its own)."""
+    end = np.cumsum(sec_count)
+    R = int(end[-1]) if len(end) else 0
+    s0 = r0 = 0
+    S = len(sec_count)
+    while s0 < S:
+        s1 = int(np.searchsorted(end, r0 + BLOCK_RECORDS, side="right"))
+        s1 = min(max(s1, s0 + 1), S)
+        r1 = int(end[s1 - 1])
+        yield s0, s1, r0, r1
+        s0, r0 = s1, r1
+    assert r0 == R
 
 
 def zorder_sections(rec: Records, Oz, genus: np.ndarray, groups) -> dict:
@@ -62,32 +83,52 @@ def zorder_sections(rec: Records, Oz, genus: np.ndarray, groups) -> dict:
         The counters of the first (centre-of-mass) pass (``zorder_points``: points with
         errors in the trial stacking, ...) and ``zorder_sections_shifted``, the sections
         translated; ``zorder_unresolved`` is the second pass's.
+
+    Notes
+    -----
+    Memory: the intervals before the z-ordering, one working copy (the first pass corrects it,
+    then it is overwritten with the translated intervals and the second pass corrects it in
+    place), the section index of every record (int32), and per-section sums computed over
+    blocks of whole sections.
     """
     lo0, hi0 = rec.zlo, rec.zhi
     lo1, hi1, info = zorder(lo0, hi0, rec.tow, None, Oz, genus, groups=groups, copy=True)
-    moved = (lo1 != lo0) | (hi1 != hi0)
-    if not moved.any():
+    S = len(rec.sec_count)
+    rs: np.ndarray = np.repeat(np.arange(S, dtype=np.int32 if S < 2**31 else np.int64), rec.sec_count)
+    wsum = np.zeros(S)
+    num = np.zeros(S)
+    dsum = np.zeros(S)
+    moved = False
+    for s0, s1, r0, r1 in _section_blocks(rec.sec_count):
+        a0, b0, a1, b1 = lo0[r0:r1], hi0[r0:r1], lo1[r0:r1], hi1[r0:r1]
+        if not moved:
+            moved = bool(np.any(a1 != a0) or np.any(b1 != b0))
+        r = rs[r0:r1] - s0
+        ln = b0 - a0
+        d = 0.5 * ((a1 + b1) - (a0 + b0))  # displacement of each record's mid-point
+        n = s1 - s0
+        wsum[s0:s1] = np.bincount(r, ln, minlength=n)
+        ln *= d
+        num[s0:s1] = np.bincount(r, ln, minlength=n)
+        dsum[s0:s1] = np.bincount(r, d, minlength=n)
+    if not moved:
         rec.zlo, rec.zhi = lo1, hi1
         info["zorder_sections_shifted"] = 0
         return info
-    S = len(rec.sec_count)
-    rs = rec.rec_sec
-    ln = hi0 - lo0
-    d = 0.5 * ((lo1 + hi1) - (lo0 + hi0))  # displacement of each record's mid-point
-    del lo1, hi1
-    wsum = np.bincount(rs, ln, minlength=S)
     cnt = np.maximum(rec.sec_count, 1)
     # length-weighted mean displacement per section (plain mean for a section of zero-length records)
-    shift = np.where(
-        wsum > 0,
-        np.bincount(rs, ln * d, minlength=S) / np.where(wsum > 0, wsum, 1.0),
-        np.bincount(rs, d, minlength=S) / cnt,
-    )
+    shift = np.where(wsum > 0, num / np.where(wsum > 0, wsum, 1.0), dsum / cnt)
+    del num, dsum
     thick = wsum / cnt  # mean interval length of the section (mm): the anchor priority
-    sr = shift[rs]
-    lo2, hi2 = lo0 + sr, hi0 + sr
-    del sr
-    lo2, hi2, info2 = zorder(lo2, hi2, rec.tow, None, Oz, genus, groups=groups, copy=False, anchor=thick[rs])
+    # the translated intervals, written over the first pass's (lo0 + shift, as one addition)
+    for _s0, _s1, r0, r1 in _section_blocks(rec.sec_count):
+        sr = shift[rs[r0:r1]]
+        np.add(lo0[r0:r1], sr, out=lo1[r0:r1])
+        np.add(hi0[r0:r1], sr, out=hi1[r0:r1])
+    lo2, hi2, info2 = zorder(
+        lo1, hi1, rec.tow, None, Oz, genus, groups=groups, copy=False, anchor=(thick, rs)
+    )
+    del rs
     info["zorder_records_moved"] = int(np.count_nonzero((lo2 != lo0) | (hi2 != hi0)))
     rec.zlo, rec.zhi = lo2, hi2
     info["zorder_unresolved"] = info2["zorder_unresolved"]

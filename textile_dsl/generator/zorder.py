@@ -98,11 +98,44 @@ def size_classes(order, starts, sizes, zkey=None, kmin=2):
             del z
             I[swap] = I[swap][:, ::-1]
         elif zkey is not None and k > 1:
-            srt = np.argsort(zkey[I], axis=1, kind="stable")
-            srt += np.arange(0, srt.size, k)[:, None]  # flat positions (a faster take_along_axis)
-            I = I.ravel().take(srt)
-            del srt  # not kept alive in this frame while the caller works on I
+            z = zkey[I.T]  # (k, P): one row per record position
+            dst = _sort_positions(z)
+            del z
+            if dst is None:  # a NaN key: the stable argsort itself
+                srt = np.argsort(zkey[I], axis=1, kind="stable")
+                srt += np.arange(0, srt.size, k)[:, None]  # flat positions (a faster take_along_axis)
+                I = I.ravel().take(srt)
+                del srt  # not kept alive in this frame while the caller works on I
+            else:
+                It = np.empty((k, len(I)), I.dtype)
+                It.ravel()[dst.ravel()] = I.T.ravel()
+                del dst
+                I = np.ascontiguousarray(It.T)
+                del It
         yield k, I
+
+
+def _sort_positions(z: np.ndarray) -> np.ndarray | None:
+    """Where the stable sort of every point by ``z`` puts each record, or None if ``z`` has a NaN.
+
+    ``z`` (k, P), one row per record position.  Returns (k, P) flat positions in the sorted
+    transposed layout (``rank * P + p``, the rank of record a of point p among the point's k
+    records, ties by position): equal to a stable ``argsort`` along each point for finite keys,
+    k (k - 1) / 2 comparisons of rows, no sort (k is small).
+    """
+    k, P = z.shape
+    if np.isnan(z).any():
+        return None
+    rank = np.zeros((k, P), np.intp)
+    for a in range(k):
+        for b in range(a + 1, k):
+            c = z[b] < z[a]  # b is strictly lower: before a; otherwise a (the earlier one) first
+            rank[a] += c
+            np.logical_not(c, out=c)
+            rank[b] += c
+    rank *= P
+    rank += np.arange(P)
+    return rank
 
 
 def _pair_errors_t(lo: np.ndarray, hi: np.ndarray, O: np.ndarray) -> np.ndarray:
@@ -240,10 +273,14 @@ def _anchors(ln, bid, prio):
     return np.where(ok, pin, bstart), ok
 
 
-def _restack(lo, hi, O, G, M, prio=None):
+def _restack(lo, hi, O, G, M, prio=None, carry=None):
     """Re-stack each nontrivial component of every point: ``lo``, ``hi``, ``G`` (k, P); ``O``, ``M`` (k, k, P).
 
     ``prio`` (k, P): anchor priorities (:func:`zorder`), None for the centre-of-mass rule.
+    ``carry``: a one-element list, the running sum of the interval lengths of the records
+    re-stacked before these ones in the same round of the same size class (None: these are the
+    first); it is continued here and updated, so that a class worked on in blocks of points
+    gives the same bytes as one call with all of them.
     """
     k, P = lo.shape
     mid = 0.5 * (lo + hi)
@@ -297,8 +334,15 @@ def _restack(lo, hi, O, G, M, prio=None):
     centre = np.where(L > 0, m1 / np.where(L > 0, L, 1.0), mm)
     base = centre - 0.5 * L
     # the running sum over all records of the call, as before (its rounding is part of the bytes)
-    cs = np.cumsum(ln)
-    cs_ex = np.concatenate([[0.0], cs[:-1]])
+    if carry is None or carry[0] is None:
+        cs = np.cumsum(ln)
+        cs_ex = np.concatenate([[0.0], cs[:-1]])
+    else:  # continue the sequential sum of the earlier blocks: the same additions, in order
+        cs = np.cumsum(np.concatenate([[carry[0]], ln]))
+        cs_ex = cs[:-1]
+        cs = cs[1:]
+    if carry is not None and n:
+        carry[0] = cs[-1]
     off = cs_ex[bstart][bid]
     new_lo = base[bid] + (cs_ex - off)
     new_hi = base[bid] + (cs - off)
@@ -315,23 +359,25 @@ def _restack(lo, hi, O, G, M, prio=None):
     return np.ascontiguousarray(lo_p.reshape(P, k).T), np.ascontiguousarray(hi_p.reshape(P, k).T)
 
 
-def _two(zlo, zhi, tow, It, Oz, genus, info, anchor=None):
-    """The common two-tow points, with 1-D arrays (no pair matrices); modifies zlo, zhi in place.
+def _two(lo, hi, o, info, prio_of=None, It=None):
+    """The common two-tow points, with 1-D arrays (no pair matrices).
 
-    ``It`` (2, P): the two records of each point, sorted by mid-point.  A pair in error is
-    re-stacked with the tow that must be on top (O^(z) = +1, or the current upper one when
-    indeterminate) above.
+    ``lo``, ``hi``, ``It`` (2, P): the two records of each point, sorted by mid-point; ``o``
+    (P,): O^(z) of the lower one against the upper one.
+    A pair in error is re-stacked with the tow that must be on top (O^(z) = +1, or the current
+    upper one when indeterminate) above.  ``prio_of(It[:, err])``: anchor priorities of the
+    records in error ((2, n)), or None for the centre-of-mass rule.  Returns (err, new_lo,
+    new_hi): the points in error and the new intervals of their two records ((2, n) each), or
+    None if no point is in error.
     """
-    a, b = It[0], It[1]  # a: lower mid-point
-    la, ha, lb, hb = zlo[a], zhi[a], zlo[b], zhi[b]
-    o = Oz[tow[a], tow[b]]
+    la, ha, lb, hb = lo[0], hi[0], lo[1], hi[1]  # a: lower mid-point
     a_below = la < hb - Z_TOL  # a starts below b's top
     b_below = lb < ha - Z_TOL
     # overlap (a zero-length record strictly inside the other's interval included), or Eq. (6)
     err = (a_below & b_below) | ((o == 1) & a_below) | ((o == -1) & b_below)
     if not err.any():
-        return
-    a, b, o = a[err], b[err], o[err]
+        return None
+    o = o[err]
     la, ha, lb, hb = la[err], ha[err], lb[err], hb[err]
     top_is_a = o == 1  # otherwise b (o == -1 or indeterminate: keep the current order)
     lena, lenb = ha - la, hb - lb
@@ -340,8 +386,9 @@ def _two(zlo, zhi, tow, It, Oz, genus, info, anchor=None):
     centre = np.where(L > 0, m1 / np.where(L > 0, L, 1.0), 0.25 * (la + ha + lb + hb))
     base = centre - 0.5 * L
     len_bot = np.where(top_is_a, lenb, lena)
-    if anchor is not None:  # the anchor (lower priority, positive length) keeps its place
-        pa, pb = anchor[a], anchor[b]
+    prio = None if prio_of is None else prio_of(np.compress(err, It, axis=1))
+    if prio is not None:  # the anchor (lower priority, positive length) keeps its place
+        pa, pb = prio[0], prio[1]
         p_top = np.where(top_is_a, pa, pb)
         p_bot = np.where(top_is_a, pb, pa)
         p_top = np.where(L - len_bot > Z_TOL, p_top, np.inf)
@@ -356,13 +403,120 @@ def _two(zlo, zhi, tow, It, Oz, genus, info, anchor=None):
     else:
         cut = base + len_bot
         top = base + L
-    zlo[a] = np.where(top_is_a, cut, base)
-    zhi[a] = np.where(top_is_a, top, cut)
-    zlo[b] = np.where(top_is_a, base, cut)
-    zhi[b] = np.where(top_is_a, cut, top)
-    info["zorder_points"] += int(err.sum())
-    info["zorder_records_moved"] += 2 * int(err.sum())
+    new_lo = np.stack([np.where(top_is_a, cut, base), np.where(top_is_a, base, cut)])
+    new_hi = np.stack([np.where(top_is_a, top, cut), np.where(top_is_a, cut, top)])
+    n = int(err.sum())
+    info["zorder_points"] += n
+    info["zorder_records_moved"] += 2 * n
     info["zorder_rounds"] = max(info["zorder_rounds"], 1)
+    return err, new_lo, new_hi
+
+
+def _fix_points(lo, hi, T, It, Oz, genus, info, prio_of, carry):
+    """Correct the points of one block of a size class k > 2: ``lo``, ``hi``, ``T``, ``It`` (k, P).
+
+    Returns (It, lo, hi) of the points in error at the start (their corrected intervals), or
+    None.  ``prio_of(It)``: anchor priorities of records, or None; ``carry``: per round, the
+    running sum of :func:`_restack` over the earlier blocks of the class.
+    """
+    k = lo.shape[0]
+    bad = point_errors(lo, hi, T, Oz)
+    npts = int(np.count_nonzero(bad))
+    info["zorder_points"] += npts
+    if npts == 0:
+        return None
+    # only the points in error at the start are ever re-stacked: work on that subset (every
+    # later round's points are among them), with its (k, k, P) pair matrices
+    if npts < len(bad):
+        # compress keeps the (k, P) rows contiguous (a mask index would give point-major order)
+        It, lo, hi, T = (np.compress(bad, x, axis=1) for x in (It, lo, hi, T))
+    O = _lookup(Oz, T[:, None, :], T[None, :, :])
+    G = genus[T]
+    del T
+    prio = prio_of(It)
+    E = _pair_errors_t(lo, hi, O)
+    # components of the error graph, accumulated over the rounds (reflexive)
+    M = E
+    M[np.arange(k), np.arange(k)] = True
+    act = np.arange(npts)  # points of the subset still in error
+    lo0, hi0 = lo, hi  # _restack returns new arrays: these keep the values before
+    for rnd in range(k + 4):
+        info["zorder_rounds"] = max(info["zorder_rounds"], rnd + 1)
+        if len(carry) <= rnd:
+            carry.append([None])
+        if rnd == 0:  # all points of the subset: no gathers
+            M = _closure(M)
+            lo, hi = _restack(lo, hi, O, G, M, prio, carry[rnd])
+            E = _pair_errors_t(lo, hi, O)
+        else:
+            # np.take keeps the points along the contiguous last axis
+            Ma = _closure(np.take(M, act, axis=2) | E)
+            M[:, :, act] = Ma
+            O_a = np.take(O, act, axis=2)
+            pa = None if prio is None else np.take(prio, act, axis=1)
+            lo_a, hi_a = _restack(
+                np.take(lo, act, axis=1),
+                np.take(hi, act, axis=1),
+                O_a,
+                np.take(G, act, axis=1),
+                Ma,
+                pa,
+                carry[rnd],
+            )
+            lo[:, act], hi[:, act] = lo_a, hi_a
+            E = _pair_errors_t(lo_a, hi_a, O_a)
+            del Ma, lo_a, hi_a, O_a
+        bad = np.any(E, axis=(0, 1))
+        act = act[bad]
+        if len(act) == 0:
+            break
+        E = np.compress(bad, E, axis=2)
+    else:
+        info["zorder_unresolved"] += len(act)
+    del E, O, M
+    moved = (lo != lo0) | (hi != hi0)
+    info["zorder_records_moved"] += int(np.count_nonzero(moved))
+    return It, lo, hi
+
+
+#: Points of a size class worked on together (ours: a trade between the memory of the (k, k, P)
+#: pair matrices and the per-call overhead; the results do not depend on it).
+BLOCK_POINTS = 1 << 15
+
+
+def _class_rows(order, starts, sizes, k: int) -> np.ndarray:
+    """(k, P) record indices of the points with k records (rows in ``order``'s order, unsorted)."""
+    s = starts[sizes == k]
+    It = np.empty((k, len(s)), order.dtype)
+    for a in range(k):
+        np.take(order, s + a, out=It[a])
+    return It
+
+
+def _sort_block(It, lo, hi):
+    """Sort the (k, P) rows of every point by mid-point, stably, as :func:`size_classes` does."""
+    k = It.shape[0]
+    z = np.add(lo, hi)
+    z *= 0.5
+    if k == 2:  # a stable sort of two: swap where the second is strictly lower
+        swap = z[1] < z[0]
+        if swap.any():
+            for x in (It, lo, hi):
+                x[:, swap] = x[::-1, swap]
+        return It, lo, hi
+    dst = _sort_positions(z)
+    if dst is None:  # a NaN mid-point: the stable argsort itself
+        srt = np.argsort(z, axis=0, kind="stable")
+        srt *= z.shape[1]
+        srt += np.arange(z.shape[1])
+        return tuple(x.ravel().take(srt) for x in (It, lo, hi))
+    dst = dst.ravel()
+    out = []
+    for x in (It, lo, hi):
+        y = np.empty_like(x)
+        y.ravel()[dst] = x.ravel()
+        out.append(y)
+    return tuple(out)
 
 
 def zorder(
@@ -375,7 +529,7 @@ def zorder(
     *,
     groups=None,
     copy: bool = True,
-    anchor: np.ndarray | None = None,
+    anchor=None,
 ):
     """Correct z-ordering errors at every multiply occupied grid point.
 
@@ -392,17 +546,27 @@ def zorder(
         :func:`group_points` of ``key``, when the caller has it (computed here otherwise).
     copy : bool
         Correct copies of ``zlo``, ``zhi`` (default); False corrects them in place.
-    anchor : ndarray (R,) of float, optional
+    anchor : ndarray (R,) of float, or (ndarray (S,), ndarray (R,) of int), optional
         Where the re-stacked block sits.  None (default): its centre of mass is unchanged
         (Section 3.4(b)).  Else a priority per record (inf: never an anchor): the block's
         member of lowest priority with a positive length keeps its interval and the others
-        are stacked contiguously on it (lengths kept), :mod:`.section_shift`.
+        are stacked contiguously on it (lengths kept), :mod:`.section_shift`.  A pair
+        ``(prio, sec)`` gives the priority of record r as ``prio[sec[r]]`` (one per section),
+        looked up only for the records re-stacked.
 
     Returns
     -------
     zlo, zhi, info
         Corrected intervals and counters (points with errors, records moved, rounds,
         unresolved points).
+
+    Notes
+    -----
+    Each size class is worked on in blocks of :data:`BLOCK_POINTS` points: the records of a
+    block are gathered, sorted by mid-point (:func:`size_classes`' order), screened and
+    corrected, and written back; the classes and blocks hold disjoint records, so the result
+    is that of one pass over all points at once, and memory beyond the intervals is that of a
+    block.
     """
     if copy:
         zlo = zlo.copy()
@@ -413,64 +577,40 @@ def zorder(
             raise TypeError("the grid point key is needed when the grouping is not given")
         groups = group_points(key)
     order, starts, sizes = groups
-    zmid = np.add(zlo, zhi)
-    zmid *= 0.5
-    for k, I in size_classes(order, starts, sizes, zmid):
-        It = np.ascontiguousarray(I.T)  # the transposed layout: one row per record position
-        del I
-        if k == 2:
-            _two(zlo, zhi, tow, It, Oz, genus, info, anchor)
-            continue
-        T = tow[It]
-        lo, hi = zlo[It], zhi[It]  # they keep the values before this class's corrections
-        bad = point_errors(lo, hi, T, Oz)
-        npts = int(np.count_nonzero(bad))
-        info["zorder_points"] += npts
-        if npts == 0:
-            continue
-        # only the points in error at the start are ever re-stacked: work on that subset (every
-        # later round's points are among them), with its (k, k, P) pair matrices
-        if npts < len(bad):
-            # compress keeps the (k, P) rows contiguous (a mask index would give point-major order)
-            It, lo, hi, T = (np.compress(bad, x, axis=1) for x in (It, lo, hi, T))
-        O = _lookup(Oz, T[:, None, :], T[None, :, :])
-        G = genus[T]
-        del T
-        E = _pair_errors_t(lo, hi, O)
-        # components of the error graph, accumulated over the rounds (reflexive)
-        M = E
-        M[np.arange(k), np.arange(k)] = True
-        act = np.arange(npts)  # points of the subset still in error
-        for rnd in range(k + 4):
-            info["zorder_rounds"] = max(info["zorder_rounds"], rnd + 1)
-            if rnd == 0:  # all points of the subset: no gathers
-                M = _closure(M)
-                lo0, hi0 = lo, hi  # _restack returns new arrays: these keep the values before
-                lo, hi = _restack(lo, hi, O, G, M, None if anchor is None else anchor[It])
-                E = _pair_errors_t(lo, hi, O)
-            else:
-                # np.take keeps the points along the contiguous last axis
-                Ma = _closure(np.take(M, act, axis=2) | E)
-                M[:, :, act] = Ma
-                O_a = np.take(O, act, axis=2)
-                prio = None if anchor is None else anchor[np.take(It, act, axis=1)]
-                lo_a, hi_a = _restack(
-                    np.take(lo, act, axis=1), np.take(hi, act, axis=1), O_a, np.take(G, act, axis=1), Ma, prio
-                )
-                lo[:, act], hi[:, act] = lo_a, hi_a
-                E = _pair_errors_t(lo_a, hi_a, O_a)
-                del Ma, lo_a, hi_a, O_a
-            bad = np.any(E, axis=(0, 1))
-            act = act[bad]
-            if len(act) == 0:
-                break
-            E = np.compress(bad, E, axis=2)
-        else:
-            info["zorder_unresolved"] += len(act)
-        del E, O, M
-        moved = (lo != lo0) | (hi != hi0)
-        del lo0, hi0
-        info["zorder_records_moved"] += int(np.count_nonzero(moved))
-        zlo[It] = lo
-        zhi[It] = hi
+    if anchor is None:
+
+        def prio_of(It):
+            return None
+
+    elif isinstance(anchor, tuple):
+        sec_prio, rec_sec = anchor
+
+        def prio_of(It):
+            return sec_prio[rec_sec[It]]
+
+    else:
+
+        def prio_of(It):
+            return anchor[It]
+
+    count = np.bincount(sizes) if len(sizes) else np.zeros(0, np.intp)
+    for k in (int(q) for q in np.flatnonzero(count[2:]) + 2):
+        rows = _class_rows(order, starts, sizes, k)
+        carry: list = []  # per round: the running sum of _restack over the earlier blocks
+        for b0 in range(0, rows.shape[1], BLOCK_POINTS):
+            It = rows[:, b0 : b0 + BLOCK_POINTS]
+            It, lo, hi = _sort_block(It.copy(), zlo[It], zhi[It])
+            if k == 2:
+                res = _two(lo, hi, _lookup(Oz, tow[It[0]], tow[It[1]]), info, prio_of, It)
+                if res is not None:
+                    err, new_lo, new_hi = res
+                    It = np.compress(err, It, axis=1)
+                    zlo[It], zhi[It] = new_lo, new_hi
+                continue
+            res = _fix_points(lo, hi, tow[It], It, Oz, genus, info, prio_of, carry)
+            if res is not None:
+                It, lo, hi = res
+                zlo[It] = lo
+                zhi[It] = hi
+        del rows
     return zlo, zhi, info
