@@ -75,3 +75,18 @@ def test_zorder_with_per_section_priorities_is_that_with_per_record_ones():
     b = zorder(lo, hi, tow, key, Oz, genus, anchor=(sec_prio, sec))
     assert a[2]["zorder_points"] > 0 and a[2] == b[2]
     assert a[0].tobytes() == b[0].tobytes() and a[1].tobytes() == b[1].tobytes()
+
+
+@pytest.mark.parametrize("block", [1, 2, 7, 1 << 18])
+def test_group_points_in_blocks_finds_every_group(block, monkeypatch):
+    monkeypatch.setattr(zorder_mod, "_GROUP_BLOCK", block)
+    rng = np.random.default_rng(block)
+    for R in (0, 1, 2, 30, 1001):
+        key = rng.integers(0, max(R // 3, 1), R)
+        order, starts, sizes = group_points(key)
+        assert order.dtype == starts.dtype == sizes.dtype == np.int32
+        np.testing.assert_array_equal(np.sort(order), np.arange(R))  # a permutation
+        ks = key[order]
+        assert np.all(ks[1:] >= ks[:-1])
+        np.testing.assert_array_equal(ks[starts], np.unique(key))  # one group per distinct key
+        np.testing.assert_array_equal(sizes, np.bincount(key)[np.unique(key)] if R else [])

@@ -129,7 +129,12 @@ def zorder_sections(rec: Records, Oz, genus: np.ndarray, groups) -> dict:
         lo1, hi1, rec.tow, None, Oz, genus, groups=groups, copy=False, anchor=(thick, rs)
     )
     del rs
-    info["zorder_records_moved"] = int(np.count_nonzero((lo2 != lo0) | (hi2 != hi0)))
+    nmoved = 0
+    for _s0, _s1, r0, r1 in _section_blocks(rec.sec_count):
+        m = lo2[r0:r1] != lo0[r0:r1]
+        m |= hi2[r0:r1] != hi0[r0:r1]
+        nmoved += int(np.count_nonzero(m))
+    info["zorder_records_moved"] = nmoved
     rec.zlo, rec.zhi = lo2, hi2
     info["zorder_unresolved"] = info2["zorder_unresolved"]
     info["zorder_rounds"] = max(info["zorder_rounds"], info2["zorder_rounds"])

@@ -43,6 +43,7 @@ O(sum over points of k^3) with k the local number of tows; one sort of all recor
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from textile_dsl.geometry import Z_TOL
 
@@ -55,25 +56,29 @@ ANCHOR_TOL = 1e-9
 __all__ = ["ANCHOR_TOL", "zorder", "group_points", "size_classes", "pair_errors", "point_errors", "row_order"]
 
 
+#: Records per block of the sorted keys in :func:`group_points` (ours: bounds a temporary).
+_GROUP_BLOCK = 1 << 18
+
+
 def group_points(key: np.ndarray):
     """Group records by grid point: (order, starts, sizes), arbitrary order inside a group.
 
     One unstable ``argsort`` of the int64 point ids (much faster than a multi-key
     ``lexsort``); use :func:`size_classes` to get each group sorted by z.
     """
-    order = np.argsort(key)
-    ks = key[order]
-    R = len(ks)
+    R = len(key)
     # record indices fit int32 (the generator refuses more than MAX_RECORDS records): half the memory
     idx = np.int32 if R < 2**31 - 1 else np.int64
-    order = order.astype(idx)
+    order: npt.NDArray[np.signedinteger] = np.argsort(key).astype(idx)  # the int64 one is freed at once
     if R == 0:
         e = np.zeros(0, idx)
         return order, e, e
     brk = np.empty(R, bool)
     brk[0] = True
-    np.not_equal(ks[1:], ks[:-1], out=brk[1:])
-    del ks
+    # the sorted keys a block at a time (no full-length copy of them): a group starts where they change
+    for b0 in range(0, R - 1, _GROUP_BLOCK):
+        ks = key.take(order[b0 : b0 + _GROUP_BLOCK + 1])
+        np.not_equal(ks[1:], ks[:-1], out=brk[b0 + 1 : b0 + len(ks)])
     starts = np.flatnonzero(brk).astype(idx)
     del brk
     sizes = np.diff(np.append(starts, R).astype(idx))
@@ -98,20 +103,20 @@ def size_classes(order, starts, sizes, zkey=None, kmin=2):
             del z
             I[swap] = I[swap][:, ::-1]
         elif zkey is not None and k > 1:
-            z = zkey[I.T]  # (k, P): one row per record position
-            dst = _sort_positions(z)
-            del z
+            It = np.ascontiguousarray(I.T)  # (k, P): one row per record position
+            dst = _sort_positions(zkey.take(It))
             if dst is None:  # a NaN key: the stable argsort itself
+                del It
                 srt = np.argsort(zkey[I], axis=1, kind="stable")
                 srt += np.arange(0, srt.size, k)[:, None]  # flat positions (a faster take_along_axis)
                 I = I.ravel().take(srt)
                 del srt  # not kept alive in this frame while the caller works on I
             else:
-                It = np.empty((k, len(I)), I.dtype)
-                It.ravel()[dst.ravel()] = I.T.ravel()
-                del dst
-                I = np.ascontiguousarray(It.T)
-                del It
+                out = np.empty_like(It)
+                out.ravel()[dst.ravel()] = It.ravel()
+                del dst, It
+                I = np.ascontiguousarray(out.T)
+                del out
         yield k, I
 
 
@@ -126,16 +131,19 @@ def _sort_positions(z: np.ndarray) -> np.ndarray | None:
     k, P = z.shape
     if np.isnan(z).any():
         return None
-    rank = np.zeros((k, P), np.intp)
+    rank = np.zeros((k, P), np.int8 if k < 127 else np.intp)  # counts up to k - 1: exact
+    c = np.empty(P, bool)
     for a in range(k):
         for b in range(a + 1, k):
-            c = z[b] < z[a]  # b is strictly lower: before a; otherwise a (the earlier one) first
+            np.less(z[b], z[a], out=c)  # b is strictly lower: before a; otherwise a (the earlier) first
             rank[a] += c
             np.logical_not(c, out=c)
             rank[b] += c
-    rank *= P
-    rank += np.arange(P)
-    return rank
+    dst = rank.astype(np.intp)
+    del rank
+    dst *= P
+    dst += np.arange(P)
+    return dst
 
 
 def _pair_errors_t(lo: np.ndarray, hi: np.ndarray, O: np.ndarray) -> np.ndarray:
@@ -303,13 +311,14 @@ def _restack(lo, hi, O, G, M, prio=None, carry=None):
     above = np.logical_or(det_above, cur_above, out=cur_above)
     del det_above, det_below
     above &= M
-    rank = above.sum(axis=1, dtype=np.intp)  # (k, P)
+    small = np.int16 if k * (k + 1) < 2**15 else np.intp  # ranks and labels (< k): exact either way
+    rank = above.sum(axis=1, dtype=small)  # (k, P)
     del above
     # label: the first member of the record's component (M is reflexive: a row is never empty)
-    label = np.full((k, P), k - 1, np.intp)
+    label = np.full((k, P), k - 1, small)
     for b in range(k - 2, -1, -1):
         label[M[:, b, :]] = b
-    csize = M.sum(axis=1, dtype=np.intp)
+    csize = M.sum(axis=1, dtype=small)
     # sort each point's records by (component, rank, mid-point): label < k and rank < k
     label_key = label * k
     label_key += rank
@@ -330,8 +339,12 @@ def _restack(lo, hi, O, G, M, prio=None, carry=None):
     bid = np.cumsum(brk) - 1
     L = np.add.reduceat(ln, bstart)
     m1 = np.add.reduceat(0.5 * (hi_s * hi_s - lo_s * lo_s), bstart)
-    mm = np.add.reduceat(0.5 * (hi_s + lo_s), bstart) / np.diff(np.append(bstart, n))
-    centre = np.where(L > 0, m1 / np.where(L > 0, L, 1.0), mm)
+    pos_len = L > 0
+    if pos_len.all():  # the usual case: no block of zero-length records only
+        centre = m1 / L
+    else:
+        mm = np.add.reduceat(0.5 * (hi_s + lo_s), bstart) / np.diff(np.append(bstart, n))
+        centre = np.where(pos_len, m1 / np.where(pos_len, L, 1.0), mm)
     base = centre - 0.5 * L
     # the running sum over all records of the call, as before (its rounding is part of the bytes)
     if carry is None or carry[0] is None:
@@ -484,9 +497,8 @@ def _fix_points(lo, hi, T, It, Oz, genus, info, prio_of, carry):
 BLOCK_POINTS = 1 << 15
 
 
-def _class_rows(order, starts, sizes, k: int) -> np.ndarray:
-    """(k, P) record indices of the points with k records (rows in ``order``'s order, unsorted)."""
-    s = starts[sizes == k]
+def _class_rows(order, s, k: int) -> np.ndarray:
+    """(k, P) record indices of the points starting at ``s`` in ``order`` (k records each, unsorted)."""
     It = np.empty((k, len(s)), order.dtype)
     for a in range(k):
         np.take(order, s + a, out=It[a])
@@ -577,6 +589,10 @@ def zorder(
             raise TypeError("the grid point key is needed when the grouping is not given")
         groups = group_points(key)
     order, starts, sizes = groups
+    # genera are only compared for equality: as small codes (the same equalities, faster)
+    genus = np.unique(np.asarray(genus), return_inverse=True)[1].astype(
+        np.int16 if len(genus) < 2**15 else np.intp
+    )
     if anchor is None:
 
         def prio_of(It):
@@ -595,22 +611,22 @@ def zorder(
 
     count = np.bincount(sizes) if len(sizes) else np.zeros(0, np.intp)
     for k in (int(q) for q in np.flatnonzero(count[2:]) + 2):
-        rows = _class_rows(order, starts, sizes, k)
+        sk = starts[sizes == k]  # the points of the class
         carry: list = []  # per round: the running sum of _restack over the earlier blocks
-        for b0 in range(0, rows.shape[1], BLOCK_POINTS):
-            It = rows[:, b0 : b0 + BLOCK_POINTS]
-            It, lo, hi = _sort_block(It.copy(), zlo[It], zhi[It])
+        for b0 in range(0, len(sk), BLOCK_POINTS):
+            It = _class_rows(order, sk[b0 : b0 + BLOCK_POINTS], k)
+            It, lo, hi = _sort_block(It, zlo.take(It), zhi.take(It))  # take: a faster gather
+            T = tow.take(It)
             if k == 2:
-                res = _two(lo, hi, _lookup(Oz, tow[It[0]], tow[It[1]]), info, prio_of, It)
+                res = _two(lo, hi, _lookup(Oz, T[0], T[1]), info, prio_of, It)
                 if res is not None:
                     err, new_lo, new_hi = res
                     It = np.compress(err, It, axis=1)
                     zlo[It], zhi[It] = new_lo, new_hi
                 continue
-            res = _fix_points(lo, hi, tow[It], It, Oz, genus, info, prio_of, carry)
+            res = _fix_points(lo, hi, T, It, Oz, genus, info, prio_of, carry)
             if res is not None:
                 It, lo, hi = res
                 zlo[It] = lo
                 zhi[It] = hi
-        del rows
     return zlo, zhi, info
