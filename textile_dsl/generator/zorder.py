@@ -3,7 +3,10 @@
 Records are grouped by grid point with one ``argsort``; points with the same number k
 of cohabiting tows are processed together (k is small: 2-10), so there is no Python loop
 over grid points and the cost grows with the number of occupied points, not with tows^2.
-A class is first screened pair by pair (:func:`point_errors`, 1-D arrays); only its points
+A class is worked on in blocks of :data:`BLOCK_POINTS` points (gathered, sorted by mid-point
+by counting, corrected, written back: bounded temporaries that stay in cache; the one sum
+that runs across points, the re-stacking's running sum, is carried from block to block, so
+the bytes do not depend on the block size).  A block is first screened pair by pair (:func:`point_errors`, 1-D arrays); only its points
 in error get pair matrices, in the transposed layout (k, P) / (k, k, P) (points along the
 contiguous last axis, so every array operation runs over long rows), and boolean matrix
 products and closures are written out over the k records (no float matrix products).
@@ -37,7 +40,8 @@ which need a cyclic O^(z) among cohabiting tows, are counted and reported).
 
 Notes
 -----
-O(sum over points of k^3) with k the local number of tows; one sort of all records.
+O(sum over points of k^3) with k the local number of tows; one sort of all records (the
+grouping), none in the z-ordering itself.  Memory beyond the intervals: one block.
 """
 
 from __future__ import annotations
@@ -260,20 +264,22 @@ def row_order(key: np.ndarray, z: np.ndarray) -> np.ndarray:
     return o
 
 
-def _anchors(ln, bid, prio):
+def _anchors(ln, bid, prio, bstart=None):
     """Per block: its anchor and whether it has one (:func:`zorder`'s ``anchor``).
 
     The anchor is the member of lowest priority with a positive length, priorities within
     :data:`ANCHOR_TOL` of the lowest being a tie won by the first member of the block (the
     lowest in the stack).  ``ln``, ``bid``, ``prio``: the records sorted into blocks (``bid``
-    non-decreasing, members in stacking order).
+    non-decreasing, members in stacking order); ``bstart``: the first record of each block, when
+    the caller has it (found from ``bid`` otherwise).
     """
     n = len(ln)
     key = np.where(np.isfinite(prio) & (ln > Z_TOL), prio, np.inf)
-    head = np.empty(n, bool)
-    head[0] = True
-    np.not_equal(bid[1:], bid[:-1], out=head[1:])
-    bstart = np.flatnonzero(head)
+    if bstart is None:
+        head = np.empty(n, bool)
+        head[0] = True
+        np.not_equal(bid[1:], bid[:-1], out=head[1:])
+        bstart = np.flatnonzero(head)
     low = np.minimum.reduceat(key, bstart)
     cand = np.where(key <= low[bid] + ANCHOR_TOL, np.arange(n), n)
     pin = np.minimum.reduceat(cand, bstart)  # one member per block, blocks in order
@@ -298,8 +304,10 @@ def _restack(lo, hi, O, G, M, prio=None, carry=None):
     del upM
     same = G[:, None, :] == G[None, :, :]
     indT = ind.transpose(1, 0, 2)
-    det_above = np.where(same, ind & ~indT, up)
-    det_below = np.where(same, indT & ~ind, O == -1)
+    det_above = up.copy()  # np.where(same, ind & ~indT, up), the same booleans
+    np.copyto(det_above, ind & ~indT, where=same)
+    det_below = O == -1  # np.where(same, indT & ~ind, O == -1)
+    np.copyto(det_below, indT & ~ind, where=same)
     del ind, indT, up, same
     # current order: a above b if its mid-point is higher, or equal with a later position
     cur_above = mid[:, None, :] > mid[None, :, :]
@@ -338,7 +346,11 @@ def _restack(lo, hi, O, G, M, prio=None, carry=None):
     bstart = np.flatnonzero(brk)
     bid = np.cumsum(brk) - 1
     L = np.add.reduceat(ln, bstart)
-    m1 = np.add.reduceat(0.5 * (hi_s * hi_s - lo_s * lo_s), bstart)
+    sq = np.multiply(hi_s, hi_s)
+    sq -= lo_s * lo_s
+    sq *= 0.5  # 0.5 (hi^2 - lo^2), the same operations in place
+    m1 = np.add.reduceat(sq, bstart)
+    del sq
     pos_len = L > 0
     if pos_len.all():  # the usual case: no block of zero-length records only
         centre = m1 / L
@@ -356,19 +368,23 @@ def _restack(lo, hi, O, G, M, prio=None, carry=None):
         cs = cs[1:]
     if carry is not None and n:
         carry[0] = cs[-1]
-    off = cs_ex[bstart][bid]
-    new_lo = base[bid] + (cs_ex - off)
-    new_hi = base[bid] + (cs - off)
+    # only the records of components of two or more move: their new intervals, element by element
+    mi = np.flatnonzero(csize.T.ravel()[o] > 1)
+    b = bid[mi]
+    cs_ex_m, cs_m = cs_ex[mi], cs[mi]
+    off = cs_ex[bstart][b]
+    new_lo = base[b] + (cs_ex_m - off)
+    new_hi = base[b] + (cs_m - off)
     if prio is not None:  # blocks with an anchor: stacked from the anchor's bottom, which stays
-        pin, ok = _anchors(ln, bid, prio.T.ravel()[o])
-        ok = ok[bid]
-        ref = cs_ex[pin][bid]
-        new_lo = np.where(ok, lo_s[pin][bid] + (cs_ex - ref), new_lo)
-        new_hi = np.where(ok, lo_s[pin][bid] + (cs - ref), new_hi)
-    move = csize.T.ravel()[o] > 1
-    dst = o[move]
-    lo_p[dst] = new_lo[move]
-    hi_p[dst] = new_hi[move]
+        pin, ok = _anchors(ln, bid, prio.T.ravel()[o], bstart)
+        ok = ok[b]
+        ref = cs_ex[pin][b]
+        a_lo = lo_s[pin][b]
+        new_lo = np.where(ok, a_lo + (cs_ex_m - ref), new_lo)
+        new_hi = np.where(ok, a_lo + (cs_m - ref), new_hi)
+    dst = o[mi]
+    lo_p[dst] = new_lo
+    hi_p[dst] = new_hi
     return np.ascontiguousarray(lo_p.reshape(P, k).T), np.ascontiguousarray(hi_p.reshape(P, k).T)
 
 
