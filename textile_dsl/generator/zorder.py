@@ -186,13 +186,22 @@ def point_errors(lo: np.ndarray, hi: np.ndarray, T: np.ndarray, Oz) -> np.ndarra
     k, P = lo.shape
     bad = np.zeros(P, bool)
     top = hi - Z_TOL
+    dense = isinstance(Oz, np.ndarray) and Oz.ndim == 2
+    if dense:  # flat positions in Oz: row offsets once, one addition per lookup
+        flat_oz = Oz.ravel()
+        Ti = T.astype(np.intp)
+        Tn = Ti * Oz.shape[1]
     for a in range(k):
         for b in range(a + 1, k):
             a_below = lo[a] < top[b]  # a starts below b's top
             b_below = lo[b] < top[a]
             err = a_below & b_below  # overlap (a zero-length record inside the other's included)
-            err |= (_lookup(Oz, T[a], T[b]) == 1) & a_below  # a must be above b
-            err |= (_lookup(Oz, T[b], T[a]) == 1) & b_below
+            if dense:
+                o_ab, o_ba = flat_oz.take(Tn[a] + Ti[b]), flat_oz.take(Tn[b] + Ti[a])
+            else:
+                o_ab, o_ba = _lookup(Oz, T[a], T[b]), _lookup(Oz, T[b], T[a])
+            err |= (o_ab == 1) & a_below  # a must be above b
+            err |= (o_ba == 1) & b_below
             bad |= err
     return bad
 
