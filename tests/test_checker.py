@@ -357,3 +357,29 @@ def test_unknown_rule_name_is_an_option_error_listing_the_rules(bad):
     for name in [bad] if isinstance(bad, str) else bad:
         if name not in RULES:
             assert repr(name) in msg
+
+
+def test_distinct_rows_group_rows_equal_bit_for_bit():
+    """The stacked-geometry rule searches the flank factors once per distinct row (issue 13): a
+    function of each row's numbers gives the same bits through the representatives."""
+    from textile_dsl._util import distinct_rows
+
+    rng = np.random.default_rng(3)
+    rows = rng.uniform(0.05, 1.0, (40, 4))[rng.integers(0, 40, 5000)]
+    rows[:4, 0] = [0.0, -0.0, np.nan, np.nan]
+    cols = tuple(rows.T.copy())
+    rep, inverse = distinct_rows(cols)
+    bits = rows.view(np.int64)
+    assert len(rep) == len({tuple(r) for r in bits}) <= 44  # one per distinct bit pattern
+    assert np.array_equal(bits[rep][inverse], bits)  # every row is its representative's
+    assert distinct_rows(cols[:1])[0].size == len({int(b) for b in bits[:, 0]})
+    a, b, c, d = cols
+
+    def f(a, b, c, d):
+        return np.sqrt(np.clip(1.0 - (a / (b + 1.0)) ** 2, 0.0, 1.0)) * c + np.argmax(
+            np.stack([a, b, c, d]), axis=0
+        )
+
+    assert np.array_equal(f(*(x[rep] for x in cols))[inverse], f(a, b, c, d), equal_nan=True)
+    empty = distinct_rows((np.zeros(0), np.zeros(0)))
+    assert empty[0].size == 0 and empty[1].size == 0

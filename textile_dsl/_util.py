@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -22,6 +22,7 @@ __all__ = [
     "RngLike",
     "segment_ids",
     "segment_offsets",
+    "distinct_rows",
 ]
 
 #: What every random function of the library accepts as ``rng`` (scikit-image convention).
@@ -129,6 +130,40 @@ def segment_offsets(counts: np.ndarray) -> np.ndarray:
     """
     counts = np.asarray(counts)
     return np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+
+
+def distinct_rows(cols: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of the table whose columns are ``cols``: ``(rep, inverse)``, the index of
+    one row of each and, for every row, the position of its own in ``rep``.
+
+    Rows are equal when their float64 numbers are equal bit for bit (-0.0 is not 0.0, a NaN equals
+    only the same NaN), so a function of a row's numbers alone gives, for every row,
+    ``f(rows[rep])[inverse]`` exactly.
+
+    Notes
+    -----
+    O(rows log rows): one lexicographic sort.
+
+    Examples
+    --------
+    >>> rep, inverse = distinct_rows((np.array([1.0, 2.0, 1.0, -0.0, 0.0]), np.array([5.0, 5.0, 5.0, 5.0, 5.0])))
+    >>> rep.tolist(), inverse.tolist()
+    ([3, 4, 0, 1], [2, 3, 2, 0, 1])
+    """
+    n = len(cols[0]) if len(cols) else 0
+    if n == 0:
+        z = np.zeros(0, np.intp)
+        return z, z
+    bits = [np.ascontiguousarray(c, dtype=np.float64).view(np.int64) for c in cols]
+    order = np.lexsort(bits[::-1])
+    first = np.zeros(n, bool)
+    first[0] = True
+    for b in bits:
+        sb = b[order]
+        first[1:] |= sb[1:] != sb[:-1]
+    inverse = np.empty(n, np.intp)
+    inverse[order] = np.cumsum(first) - 1
+    return order[first], inverse
 
 
 _PAIR = re.compile(r"^\s*([0-9]*\.?[0-9]+)\s*[xX\u00d7]\s*([0-9]*\.?[0-9]+)\s*$")

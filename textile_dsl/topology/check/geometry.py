@@ -20,6 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from textile_dsl._util import distinct_rows
 from textile_dsl.geometry import ellipse_height, ellipse_width
 from textile_dsl.topology.check.nominal import NominalTows, footprints, grid_spacing
 from textile_dsl.topology.check.report import CheckReport, Finding, format_point
@@ -194,9 +195,15 @@ def check_stacked_geometry(T: NominalTows, report: CheckReport) -> None:
     # (samples x 33) tables of a 96 mm panel took 0.7 GB and most of the check's time at once.
     fm, fn = np.ones(len(s)), np.ones(len(s))
     where = np.flatnonzero(over)
-    for a in range(0, len(where), FLANK_BLOCK):
-        k = where[a : a + FLANK_BLOCK]
-        fm[k], fn[k] = _flank_factors(dist[k], 0.5 * wm[k], 0.5 * wn[k], tm[k], tn[k])
+    # a sample's factors depend on its five numbers only, and the samples of a panel repeat a few
+    # hundred distinct rows (324 of 460 896 in the 8 x 16-cell angle interlock): search once per row
+    cols = (dist[where], 0.5 * wm[where], 0.5 * wn[where], tm[where], tn[where])
+    rep, inverse = distinct_rows(cols)
+    rm, rn = np.empty(len(rep)), np.empty(len(rep))
+    for a in range(0, len(rep), FLANK_BLOCK):
+        k = rep[a : a + FLANK_BLOCK]
+        rm[a : a + len(k)], rn[a : a + len(k)] = _flank_factors(*(c[k] for c in cols))
+    fm[where], fn[where] = rm[inverse], rn[inverse]
     tm, tn = tm * fm, tn * fn
     gap = np.where(over, rr * (zm - zn) - 0.5 * (tm + tn), np.inf)
     starts = np.concatenate([[0], np.cumsum(cnt)[:-1]])
