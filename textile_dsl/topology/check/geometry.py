@@ -109,14 +109,22 @@ def check_crossover_geometry(
     t = T.t
     cr = np.asarray(t.crossings, dtype=np.int64).reshape(-1, 2)
     xy = np.asarray(t.crossing_xy, dtype=float).reshape(-1, 2).copy()
-    listed = set()
+    # which listed crossings the wavy sampling found, by the code lo * N + hi of each (lo, hi) pair
+    # (one sort and a search for all: a loop over the panel's 6144 crossings cost ~25 ms)
+    n_codes = max(t.n_tows, 1)
+    found = np.zeros(len(cr), bool)
+    extra: list[tuple[int, int]] = []
     if actual:
-        for row, (i, j) in enumerate(cr.tolist()):
-            key = (min(i, j), max(i, j))
-            listed.add(key)
-            if key in actual:
-                xy[row] = actual[key]
-    extra = [k for k in actual if k not in listed]
+        keys = np.asarray(list(actual), dtype=np.int64).reshape(-1, 2)
+        codes = keys[:, 0] * n_codes + keys[:, 1]
+        by_code = np.argsort(codes, kind="stable")
+        listed = np.minimum(cr[:, 0], cr[:, 1]) * n_codes + np.maximum(cr[:, 0], cr[:, 1])
+        at = np.minimum(np.searchsorted(codes[by_code], listed), len(codes) - 1)
+        found = codes[by_code[at]] == listed
+        if found.any():
+            xy[found] = np.asarray(list(actual.values()), dtype=float).reshape(-1, 2)[by_code[at[found]]]
+        in_listed = np.isin(codes, listed)
+        extra = [k for k, listed_k in zip(actual, in_listed.tolist()) if not listed_k]
     # pairs not sampled (straight centrelines): the crossing of the lines shifted by a constant xi
     const = np.array([p["xi"].points[0][1] if p["xi"].is_constant else 0.0 for p in T.prof])
     if len(cr) and np.any(const != 0):
@@ -128,8 +136,7 @@ def check_crossover_geometry(
         shifted = np.stack(
             [(rm * nn[:, 1] - rn * nm[:, 1]) / det, (nm[:, 0] * rn - nn[:, 0] * rm) / det], axis=1
         )
-        use = np.array([(min(a, b), max(a, b)) not in actual for a, b in cr.tolist()])
-        xy[use] = shifted[use]
+        xy[~found] = shifted[~found]
     if extra:
         cr = np.concatenate([cr, np.asarray(extra, np.int64)])
         xy = np.concatenate([xy, np.asarray([actual[k] for k in extra])])
@@ -182,12 +189,11 @@ def check_stacked_geometry(T: NominalTows, report: CheckReport) -> None:
     seg = np.repeat(np.arange(len(pairs)), cnt)
     mm, nn, rr = pm[seg], pn[seg], pr[seg]
     sign = np.array([q[3] for q in pairs])[seg]
-    dist = np.abs(sign * (t.tow_offset[nn] + T.var("xi", nn, s)) - (t.tow_offset[mm] + T.var("xi", mm, s)))
-    am, arm = T.var("area", mm, s), T.var("aspect", mm, s)
-    an, arn = T.var("area", nn, s), T.var("aspect", nn, s)
+    xim, am, arm, zm = T.vars(("xi", "area", "aspect", "z"), mm, s)
+    xin, an, arn, zn = T.vars(("xi", "area", "aspect", "z"), nn, s)
+    dist = np.abs(sign * (t.tow_offset[nn] + xin) - (t.tow_offset[mm] + xim))
     wm, wn = ellipse_width(am, arm), ellipse_width(an, arn)
     over = dist < 0.5 * (wm + wn) * (1.0 - 1e-9)
-    zm, zn = T.var("z", mm, s), T.var("z", nn, s)
     tm, tn = ellipse_height(am, arm), ellipse_height(an, arn)
     # the sections are ellipses side by side: where only their flanks overlap in projection
     # they are thinner than at the centre; take the heights at the worst transverse position.

@@ -69,13 +69,30 @@ class NominalTows:
         -----
         O(size of the broadcast) per genus present.
         """
+        return self.vars((variable,), m, s)[0]
+
+    def vars(self, variables: tuple[str, ...], m: np.ndarray, s: np.ndarray) -> list[np.ndarray]:
+        """``[self.var(v, m, s) for v in variables]``, selecting each genus' samples once for all.
+
+        Notes
+        -----
+        O(size of the broadcast x variables) per genus present.
+        """
         m, s = np.broadcast_arrays(np.asarray(m), np.asarray(s, float))
-        out = np.zeros(s.shape)
         g = self.t.genus[m]
-        for gi in np.flatnonzero(np.bincount(g.ravel())):  # np.unique(g) of genus indices >= 0
+        present = np.flatnonzero(np.bincount(g.ravel()))  # np.unique(g) of genus indices >= 0
+        if len(present) == 1:  # one genus (a tow, a pair side): no selection to make
+            local = s - self.t.tow_phase[m]
+            return [
+                np.asarray(self.prof[int(present[0])][v](local), float).reshape(s.shape) for v in variables
+            ]
+        outs = [np.zeros(s.shape) for _ in variables]
+        for gi in present:
             sel = g == gi
-            out[sel] = self.prof[gi][variable](s[sel] - self.t.tow_phase[m[sel]])
-        return out
+            local = s[sel] - self.t.tow_phase[m[sel]]
+            for out, v in zip(outs, variables):
+                out[sel] = self.prof[gi][v](local)
+        return outs
 
     def point(self, m: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Centreline points (..., 2) including xi."""
@@ -134,35 +151,50 @@ def footprints(T: NominalTows, h: float) -> tuple[np.ndarray, np.ndarray, np.nda
     Lx, Ly = t.size
     x = np.arange(h / 2, Lx, h)
     y = np.arange(h / 2, Ly, h)
-    tows, ii, jj = [], [], []
+    # the grid lines each tow marches over; the centreline and width are then solved for the lines
+    # of all tows at once, in tow order (per tow, 960 profile calls cost ~0.05 s on a 96 mm panel)
+    first, count = np.zeros(t.n_tows, np.int64), np.zeros(t.n_tows, np.int64)
     for m in range(t.n_tows):
         axis = int(t.tow_axis[m])
         d, n = t.tow_direction[m], t.tow_normal[m]
         march = x if axis == 0 else y
-        other = y if axis == 0 else x
         s0, s1 = T.s_range[m]
         # marching coordinate range of the segment
         c0, c1 = sorted((s0 * d[axis] + t.tow_offset[m] * n[axis], s1 * d[axis] + t.tow_offset[m] * n[axis]))
         i0, i1 = np.searchsorted(march, c0 - h), np.searchsorted(march, c1 + h)
-        q = march[i0:i1]
-        if len(q) == 0:
-            continue
-        mm = np.full(len(q), m)
-        xi = np.zeros(len(q))
-        for _ in range(4):  # solve s d_axis + (rho + xi(s)) n_axis = q
-            s = (q - (t.tow_offset[m] + xi) * n[axis]) / d[axis]
-            xi = T.var("xi", mm, s)
-        centre = s * d[1 - axis] + (t.tow_offset[m] + xi) * n[1 - axis]
-        half = 0.5 * ellipse_width(T.var("area", mm, s), T.var("aspect", mm, s)) / abs(n[1 - axis])
-        lo = np.searchsorted(other, centre - half, side="left")
-        hi = np.searchsorted(other, centre + half, side="right")
-        cnt = np.maximum(hi - lo, 0)
-        tows.append(np.full(int(cnt.sum()), m, np.int64))
-        ia = i0 + segment_ids(cnt)
-        ib = np.repeat(lo, cnt) + segment_offsets(cnt)
-        ii.append(ia if axis == 0 else ib)
-        jj.append(ib if axis == 0 else ia)
-    if not tows:
+        first[m], count[m] = i0, max(int(i1 - i0), 0)
+    if not count.any():
         z = np.zeros(0, np.int64)
         return x, y, z, z, z
+    mm = np.repeat(np.arange(t.n_tows), count)
+    qi = np.repeat(first, count) + segment_offsets(count)  # index of the grid line marched over
+    on_x: np.ndarray = np.asarray(t.tow_axis, np.int64)[mm] == 0
+    q = np.where(on_x, x[np.minimum(qi, len(x) - 1)], y[np.minimum(qi, len(y) - 1)])
+    d_axis = np.where(on_x, t.tow_direction[mm, 0], t.tow_direction[mm, 1])
+    n_axis = np.where(on_x, t.tow_normal[mm, 0], t.tow_normal[mm, 1])
+    d_other = np.where(on_x, t.tow_direction[mm, 1], t.tow_direction[mm, 0])
+    n_other = np.where(on_x, t.tow_normal[mm, 1], t.tow_normal[mm, 0])
+    rho = t.tow_offset[mm]
+    xi = np.zeros(len(q))
+    for _ in range(4):  # solve s d_axis + (rho + xi(s)) n_axis = q
+        s = (q - (rho + xi) * n_axis) / d_axis
+        xi = T.var("xi", mm, s)
+    centre = s * d_other + (rho + xi) * n_other
+    half = 0.5 * ellipse_width(*T.vars(("area", "aspect"), mm, s)) / np.abs(n_other)
+    lo, hi = np.empty(len(q), np.int64), np.empty(len(q), np.int64)
+    for other, sel in ((y, on_x), (x, ~on_x)):
+        lo[sel] = np.searchsorted(other, (centre - half)[sel], side="left")
+        hi[sel] = np.searchsorted(other, (centre + half)[sel], side="right")
+    cnt = np.maximum(hi - lo, 0)
+    # the covered points, tow by tow (as many at once as the output holds, no bigger temporaries)
+    tows, ii, jj = [], [], []
+    for m, a, b in zip(range(t.n_tows), np.cumsum(count) - count, np.cumsum(count)):
+        if a == b:
+            continue
+        c = cnt[a:b]
+        tows.append(np.full(int(c.sum()), m, np.int64))
+        ia = first[m] + segment_ids(c)
+        ib = np.repeat(lo[a:b], c) + segment_offsets(c)
+        ii.append(ia if on_x[a] else ib)
+        jj.append(ib if on_x[a] else ia)
     return x, y, np.concatenate(tows), np.concatenate(ii), np.concatenate(jj)
