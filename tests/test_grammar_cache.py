@@ -200,3 +200,113 @@ def test_a_second_process_does_not_import_lark(cache):
         for _ in range(2)
     ]
     assert out == ["True\n", "False\n"]
+
+
+# ---------------------------------------------------------------------------- validated models of files
+
+
+def _refuse_checking(monkeypatch):
+    from textile_dsl.language import validate
+
+    def refuse(*a, **k):
+        raise AssertionError("the file was checked again, not loaded")
+
+    monkeypatch.setattr(validate, "build_architecture", refuse)
+
+
+def test_every_bundled_file_loads_its_cached_model_equal_to_a_fresh_check(cache, monkeypatch):
+    from tests.test_model_construction import _shape
+    from textile_dsl.language import parser
+
+    for name in bundled_names():
+        path = bundled_architecture(name)
+        first = parser.parse_architecture(path)
+        stored = any(cache.glob("architecture-*.pickle"))
+        with monkeypatch.context() as m:
+            if stored:
+                _refuse_checking(m)
+            again = parser.parse_architecture(path)
+        assert _shape(again) == _shape(first) and repr(again) == repr(first), name
+        assert again is not first and again.genera[0] is not first.genera[0]
+        assert again.model_dump() == first.model_dump() and repr(again.materials) == repr(first.materials)
+        for p in cache.glob("architecture-*.pickle"):
+            p.unlink()
+    assert not (cache / "architecture").exists()
+
+
+def test_a_file_that_uses_other_files_is_checked_every_time(cache, tmp_path):
+    from textile_dsl.language.parser import parse_architecture
+
+    f = tmp_path / "laminate.tex"
+    f.write_text(
+        'textile lam {\n  ply a use plain_weave\n  ply b use "weave.tex" shift 1 mm, 1 mm\n}\n',
+        encoding="utf-8",
+    )
+    (tmp_path / "weave.tex").write_text(bundled_architecture("plain_weave").read_text(encoding="utf-8"))
+    a = parse_architecture(f)
+    assert not list(cache.glob("architecture-*"))  # the used files are not in the key: never stored
+    src = bundled_architecture("plain_weave").read_text(encoding="utf-8")
+    (tmp_path / "weave.tex").write_text(src.replace("area 0.12 mm2", "area 0.11 mm2", 1), encoding="utf-8")
+    b = parse_architecture(f)
+    assert a.model_dump() != b.model_dump()  # the edited ply is seen
+
+
+def test_an_edited_or_moved_file_is_checked_again_and_an_error_is_never_stored(cache, tmp_path, monkeypatch):
+    from textile_dsl.errors import DSLSemanticError
+    from textile_dsl.language.parser import parse_architecture
+
+    src = bundled_architecture("plain_weave").read_text(encoding="utf-8")
+    f = tmp_path / "t.tex"
+    f.write_text(src, encoding="utf-8")
+    assert parse_architecture(f).name == "plain_weave"
+    f.write_text(src.replace("textile plain_weave", "textile plain_weave_2", 1), encoding="utf-8")
+    assert parse_architecture(f).name == "plain_weave_2"
+    g = tmp_path / "u.tex"
+    g.write_text(src, encoding="utf-8")
+    assert parse_architecture(g).source_file == str(g)  # another path: its own entry, its own spans
+    assert len(list(cache.glob("architecture-*.pickle"))) == 3
+    f.write_text(src.replace("tows 2;", "tows 0;", 1), encoding="utf-8")
+    for _ in range(2):  # raised afresh each time, with its position
+        with pytest.raises(DSLSemanticError) as exc:
+            parse_architecture(f)
+        assert str(f) in exc.value.format()
+    assert len(list(cache.glob("architecture-*.pickle"))) == 3
+
+
+def test_a_foreign_corrupt_or_mismatched_model_is_not_used(cache):
+    import pickle
+
+    from textile_dsl.language import parser
+
+    path = bundled_architecture("plain_weave")
+    good = parser.parse_architecture(path).model_dump()
+    (entry,) = cache.glob("architecture-*.pickle")
+    entry.write_bytes(b"not a pickle")
+    assert parser.parse_architecture(path).model_dump() == good
+    other = parser.parse_architecture(bundled_architecture("twill_2_2"))
+    entry.write_bytes(pickle.dumps(("0" * 64, other)))  # another key under this name
+    assert parser.parse_architecture(path).model_dump() == good
+
+
+def test_the_key_holds_the_language_modules_and_a_second_process_imports_no_validation(cache):
+    import subprocess
+    import sys
+
+    from textile_dsl.language import parser
+
+    path = bundled_architecture("plain_weave")
+    text = path.read_text(encoding="utf-8")
+    key = grammar_cache.architecture_key(text, str(path), str(path), parser._syntax_sources())
+    assert key is not None and key != grammar_cache.syntax_key(text, str(path), parser._syntax_sources())
+    code = (
+        "import sys, textile_dsl; textile_dsl.load('angle_interlock');"
+        "print('textile_dsl.language.validate' in sys.modules, 'lark' in sys.modules)"
+    )
+    env = {**os.environ, "TEXTILE_DSL_CACHE_DIR": str(cache)}
+    out = [
+        subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        ).stdout
+        for _ in range(2)
+    ]
+    assert out == ["True True\n", "False False\n"]

@@ -48,6 +48,7 @@ def _shape(o):
 
 def _load(source, validated: bool, monkeypatch):
     with monkeypatch.context() as m:
+        m.setenv("TEXTILE_DSL_CACHE_DIR", "")  # built every time: no model from the per-user cache
         if validated:  # every call goes through pydantic's validator, as before issue 13
             m.setattr(model, "_exact_values", lambda cls, data: None)
         try:

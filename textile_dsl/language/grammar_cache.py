@@ -1,4 +1,4 @@
-"""A per-user on-disk cache of the built lark parser and of files' syntax trees (issue 13).
+"""A per-user on-disk cache of the built lark parser, of files' syntax trees and of their validated models (issue 13).
 
 The parser: a process loads it instead of building it.
 
@@ -25,6 +25,15 @@ the tree instead of importing lark and parsing.  Only trees of files that parsed
 syntax error is raised afresh each time, with its message), before any semantic check has touched
 them; at most :data:`MAX_SYNTAX_ENTRIES` are kept, the oldest removed first.
 
+Architectures (:func:`cached_architecture`): the validated model of a file that loaded, pickled,
+under a SHA-256 of the file's resolved path and name, its text, the syntax tree's sources and the
+source of every module that can shape the model (all of ``textile_dsl/language``, and ``errors``,
+``geometry``, ``_util``, ``_version``), pydantic's, numpy's and Python's versions.  A later process
+that loads the same file unpickles the model: it imports neither the validation nor lark, and
+neither parses nor checks (issue 13).  Only a file that loaded without errors and without reading
+another file (a ``ply ... use`` of a file or bundled name) is stored, so that the key holds all
+that the model depends on; at most :data:`MAX_SYNTAX_ENTRIES` models are kept, as for the trees.
+
 The directory is ``$TEXTILE_DSL_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/textile-dsl``,
 else ``~/.cache/textile-dsl``; ``TEXTILE_DSL_CACHE_DIR=`` (empty) turns the cache off.
 """
@@ -41,7 +50,16 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["cache_dir", "cache_key", "cached_lark", "syntax_key", "cached_syntax", "MAX_SYNTAX_ENTRIES"]
+__all__ = [
+    "cache_dir",
+    "cache_key",
+    "cached_lark",
+    "syntax_key",
+    "cached_syntax",
+    "architecture_key",
+    "cached_architecture",
+    "MAX_SYNTAX_ENTRIES",
+]
 
 #: bumped when the layout of the cache file changes
 _FORMAT = "1"
@@ -223,10 +241,10 @@ def syntax_key(text: str, filename: str, sources: Iterable[Path]) -> str | None:
     return h.hexdigest()
 
 
-def _prune(directory: Path, keep: int) -> None:
-    """Remove the oldest syntax trees of ``directory`` beyond ``keep`` (errors ignored)."""
+def _prune(directory: Path, keep: int, prefix: str = "syntax") -> None:
+    """Remove the oldest entries ``<prefix>-*.pickle`` of ``directory`` beyond ``keep`` (errors ignored)."""
     try:
-        entries = [(e.stat().st_mtime_ns, e) for e in directory.glob("syntax-*.pickle")]
+        entries = [(e.stat().st_mtime_ns, e) for e in directory.glob(f"{prefix}-*.pickle")]
     except OSError:
         return
     if len(entries) <= keep:
@@ -282,3 +300,86 @@ def cached_syntax(text: str, filename: str, parse: Callable[[str, str], T], sour
         )
         _prune(directory, MAX_SYNTAX_ENTRIES)
     return tree
+
+
+def architecture_key(text: str, filename: str, path: str, sources: Iterable[Path]) -> str | None:
+    """Hex SHA-256 of everything the validated model of a file depends on, or None when a source is
+    unreadable: the syntax tree's key (:func:`syntax_key` of ``sources``), the file's resolved
+    ``path``, the source of every module that can shape the model and the versions of pydantic and
+    numpy (whose objects the pickle holds).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> src = [Path(__file__)]
+    >>> a = architecture_key("textile t {}", "t.tex", "/d/t.tex", src)
+    >>> a == architecture_key("textile t {}", "t.tex", "/d/t.tex", src), a == architecture_key("textile t {}", "t.tex", "/e/t.tex", src)
+    (True, False)
+    """
+    import numpy
+    import pydantic
+
+    tree = syntax_key(text, filename, sources)
+    if tree is None:
+        return None
+    h = hashlib.sha256()
+    for part in (_FORMAT, "architecture", tree, path, pydantic.VERSION, numpy.__version__):
+        h.update(part.encode("utf-8", "surrogatepass") + b"\0")
+    package = Path(__file__).resolve().parent.parent
+    modules = sorted((package / "language").rglob("*.py"))
+    modules += [package / f"{m}.py" for m in ("errors", "geometry", "_util", "_version")]
+    try:
+        for p in modules:
+            h.update(str(p.relative_to(package)).encode("utf-8") + b"\0" + p.read_bytes() + b"\0")
+    except (OSError, ValueError):  # no source to key on (a frozen build): do not cache
+        return None
+    return h.hexdigest()
+
+
+def cached_architecture(
+    text: str, filename: str, path: str, build: Callable[[], tuple[T, bool]], sources: Iterable[Path]
+) -> T:
+    """``build()[0]``, unpickled from the per-user cache when an earlier process built it.
+
+    ``build`` returns the model and whether it may be stored (False when it read other files); its
+    exceptions propagate unchanged and nothing is stored then.  The model is stored before the
+    caller sees it; every hit unpickles a fresh copy, so a caller may modify what it gets.
+
+    Notes
+    -----
+    O(length of the text and of the sources): a hash and one file read (or a build and a write).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from pathlib import Path
+    >>> old = os.environ.get("TEXTILE_DSL_CACHE_DIR")
+    >>> os.environ["TEXTILE_DSL_CACHE_DIR"] = d = tempfile.mkdtemp()
+    >>> calls = []
+    >>> def build():
+    ...     calls.append(1)
+    ...     return ["model"], True
+    >>> src = [Path(__file__)]
+    >>> cached_architecture("a", "f.tex", "/f.tex", build, src), cached_architecture("a", "f.tex", "/f.tex", build, src), calls
+    (['model'], ['model'], [1])
+    >>> _ = os.environ.pop("TEXTILE_DSL_CACHE_DIR") if old is None else os.environ.update(TEXTILE_DSL_CACHE_DIR=old)
+    """
+    directory = cache_dir()
+    key = architecture_key(text, filename, path, sources) if directory is not None else None
+    if directory is None or key is None:
+        return build()[0]
+    entry_path = directory / f"architecture-{key[:32]}.pickle"
+    if _private_dir(directory, create=False):
+        entry = _load(entry_path, pickle.load)
+        if isinstance(entry, tuple) and len(entry) == 2 and entry[0] == key:
+            return entry[1]
+    model, storable = build()
+    if storable and _private_dir(directory, create=True):
+        _save(
+            (key, model),
+            directory,
+            entry_path,
+            lambda obj, f: pickle.dump(obj, f, protocol=pickle.HIGHEST_PROTOCOL),
+        )
+        _prune(directory, MAX_SYNTAX_ENTRIES, "architecture")
+    return model

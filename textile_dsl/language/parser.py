@@ -21,8 +21,7 @@ from typing import TYPE_CHECKING
 from textile_dsl._util import bundled_architecture, bundled_names, resource_dir
 from textile_dsl.errors import DSLError, DSLSyntaxError, SourceSpan
 from textile_dsl.language import ast
-from textile_dsl.language.grammar_cache import cached_lark, cached_syntax
-from textile_dsl.language.validate import build_architecture
+from textile_dsl.language.grammar_cache import cached_architecture, cached_lark, cached_syntax
 
 if TYPE_CHECKING:
     from lark import Lark, Token, Tree
@@ -33,6 +32,8 @@ if TYPE_CHECKING:
         UnexpectedInput,
         UnexpectedToken,
     )
+
+    from textile_dsl.language.model import Architecture
 
 __all__ = [
     "parse_architecture",
@@ -990,8 +991,28 @@ def parse_architecture(path_or_text, filename: str | None = None):
     """
     text, name = read_source(path_or_text, filename)
     path = _source_path(path_or_text)
-    tree = parse_syntax(text, name) if path is None else _parse_file(text, name)
-    return architecture_from_syntax(tree, path=path)
+    if path is None:  # source text: parsed and checked every time
+        return architecture_from_syntax(parse_syntax(text, name), path=None)
+    # a file: its model is unpickled when an earlier process loaded the same text (issue 13)
+    return cached_architecture(
+        text, name, str(path), lambda: _build_file(text, name, path), _syntax_sources()
+    )
+
+
+def _build_file(text: str, name: str, path: Path) -> tuple[Architecture, bool]:
+    """The model of a file, and whether it may be cached: not when it read other files (plies)."""
+    from textile_dsl.language.validate import build_architecture
+
+    used: list[Path] = []
+
+    def loader(p: Path, chain: tuple[str, ...]) -> Architecture:
+        used.append(p)
+        return _load_used(p, chain)
+
+    arch = build_architecture(
+        _parse_file(text, name), loader=loader, chain=(str(path),), directory=path.parent
+    )
+    return arch, not used
 
 
 def _syntax_sources() -> tuple[Path, ...]:
@@ -1016,6 +1037,8 @@ def architecture_from_syntax(tree: ast.TextileNode, *, path: Path | None = None)
     ``path`` is where the text lives (it need not exist yet, e.g. an editor's unsaved buffer):
     the files its plies ``use`` resolve beside it, and it starts the chain of used files.
     """
+    from textile_dsl.language.validate import build_architecture
+
     return build_architecture(
         tree,
         loader=_load_used,
@@ -1041,5 +1064,7 @@ def _source_path(path_or_text) -> Path | None:
 
 def _load_used(path: Path, chain: tuple[str, ...]):
     """Read, parse and check a file used by ``ply ... use`` (errors name that file)."""
+    from textile_dsl.language.validate import build_architecture
+
     text, name = read_source(path)
     return build_architecture(_parse_file(text, name), loader=_load_used, chain=chain, directory=path.parent)
