@@ -14,10 +14,6 @@ the textile's periodicity; each tow carries five section variables
 
 from __future__ import annotations
 
-import dataclasses
-import types
-import typing
-from collections.abc import Callable
 from typing import Any, Literal, cast
 
 import numpy as np
@@ -43,96 +39,6 @@ VARIABLES: tuple[str, ...] = ("xi", "z", "area", "aspect", "angle")
 Variable = Literal["xi", "z", "area", "aspect", "angle"]
 
 
-#: marks a value that is not exactly of its field's type (then pydantic validates it)
-_MISS: Any = object()
-#: a field's copier: the value pydantic's validation would give for a value exactly of the field's
-#: type (same numbers, fresh containers, the same nested model and span objects), else _MISS
-_Copier = Callable[[Any], Any]
-
-
-def _same(kind: type) -> _Copier:
-    return lambda v: v if type(v) is kind else _MISS
-
-
-def _copier(tp: Any) -> _Copier | None:
-    """The copier of annotation ``tp``, or None when the fast path does not know the type."""
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
-    if tp is Any:
-        return lambda v: v
-    if tp in (float, int, str, bool):  # exactly the type: no bool for int, no np.float64 for float
-        return _same(tp)
-    if origin is Literal and all(type(a) is str for a in args):
-        allowed = frozenset(args)
-        return lambda v: v if type(v) is str and v in allowed else _MISS
-    if origin in (typing.Union, types.UnionType) and len(args) == 2 and type(None) in args:
-        inner = _copier(next(a for a in args if a is not type(None)))
-        if inner is None:
-            return None
-        return lambda v: None if v is None else inner(v)
-    if origin is list and len(args) == 1:
-        item = _copier(args[0])
-        if item is None:
-            return None
-
-        def copy_list(v: Any) -> Any:
-            if type(v) is not list:
-                return _MISS
-            out = [item(x) for x in v]
-            return _MISS if any(x is _MISS for x in out) else out
-
-        return copy_list
-    if origin is tuple and args and Ellipsis not in args:
-        items = [_copier(a) for a in args]
-        if any(c is None for c in items):
-            return None
-
-        def copy_tuple(v: Any) -> Any:
-            if type(v) is not tuple or len(v) != len(items):
-                return _MISS
-            out = tuple(c(x) for c, x in zip(items, v))  # type: ignore[misc]
-            return _MISS if any(x is _MISS for x in out) else out
-
-        return copy_tuple
-    if origin is dict and len(args) == 2:
-        key, value = _copier(args[0]), _copier(args[1])
-        if key is None or value is None:
-            return None
-
-        def copy_dict(v: Any) -> Any:
-            if type(v) is not dict:
-                return _MISS
-            out = {key(k): value(x) for k, x in v.items()}
-            return _MISS if _MISS in out or any(x is _MISS for x in out.values()) else out
-
-        return copy_dict
-    if isinstance(tp, type) and (issubclass(tp, BaseModel) or dataclasses.is_dataclass(tp)):
-        return _same(tp)  # pydantic keeps an instance of a model or dataclass as it is
-    return None
-
-
-#: per model class, its fields' copiers, or None when the class always validates
-_FAST: dict[type, dict[str, _Copier] | None] = {}
-
-
-def _fast_plan(cls: type[_Node]) -> dict[str, _Copier] | None:
-    """The fields' copiers of ``cls``; None when a field or validator needs pydantic's validation."""
-    if cls in _FAST:
-        return _FAST[cls]
-    plan: dict[str, _Copier] | None = {}
-    d = cls.__pydantic_decorators__
-    validators = (d.validators, d.field_validators, d.root_validators, d.model_validators)
-    if any(validators) or cls.__pydantic_post_init__:
-        plan = None
-    for name, info in cls.__pydantic_fields__.items():
-        copier = _copier(info.annotation)
-        if plan is None or copier is None or info.metadata or info.alias or info.validation_alias:
-            plan = None
-            break
-        plan[name] = copier
-    _FAST[cls] = plan
-    return plan
-
-
 class _BuiltSignature:
     """``Model.__signature__`` of a model whose schema is not built yet: built on first request.
 
@@ -150,52 +56,17 @@ class _BuiltSignature:
 class _Node(BaseModel):
     """The base of the model classes: pydantic models whose schemas are built on first need.
 
-    Calling a model class with values that are exactly of its fields' types (``float`` for a float,
-    lists of tuples of floats, model instances, ...) -- what the language's validation passes --
-    sets them directly, with fresh containers, as pydantic's validation would give them; any other
-    call (an ``int`` for a float, a missing or unknown field, a wrong type) is validated by pydantic,
-    with its conversions and messages.  A command that loads a file and generates from it then
-    never builds a pydantic schema (about 20 ms of start-up, issue 13); ``model_validate``,
-    ``model_dump`` and nested dicts build them as before.
+    ``defer_build``: a command whose file's validated model comes from the per-user cache
+    (:func:`~textile_dsl.language.grammar_cache.cached_architecture`) unpickles it and never builds a
+    pydantic schema (about 20 ms of start-up, issue 13); the first construction or validation of a
+    class builds its schema as before.
     """
 
     model_config = ConfigDict(arbitrary_types_allowed=True, frozen=False, extra="forbid", defer_build=True)
     #: where the construct was written (None for objects built in Python)
     span: SourceSpan | None = Field(default=None, exclude=True, repr=False)
 
-    def __init__(self, /, **data: Any) -> None:
-        values = _exact_values(type(self), data)
-        if values is None:
-            super().__init__(**data)
-            return
-        object.__setattr__(self, "__dict__", values)
-        object.__setattr__(self, "__pydantic_fields_set__", {name for name in values if name in data})
-        object.__setattr__(self, "__pydantic_extra__", None)
-        object.__setattr__(self, "__pydantic_private__", None)
-
-    # nested values are validated by pydantic-core itself, as for pydantic's own __init__
-    __init__.__pydantic_base_init__ = True  # type: ignore[attr-defined]
     __signature__ = _BuiltSignature()
-
-
-def _exact_values(cls: type[_Node], data: dict[str, Any]) -> dict[str, Any] | None:
-    """The instance dict of ``cls(**data)`` when every value is exactly of its field's type, else None."""
-    plan = _fast_plan(cls)
-    if plan is None or not data.keys() <= plan.keys():
-        return None
-    values: dict[str, Any] = {}
-    for name, copier in plan.items():
-        if name in data:
-            v = copier(data[name])
-            if v is _MISS:
-                return None
-            values[name] = v
-        else:
-            info = cls.__pydantic_fields__[name]
-            if info.is_required():
-                return None
-            values[name] = info.get_default(call_default_factory=True, validated_data=values)
-    return values
 
 
 class Profile(_Node):
