@@ -25,14 +25,17 @@ Notes
 -----
 O(sum over points with k >= 3 of k log k) to find the candidate points, plus O(k^3 log k) for
 each candidate and O(S + removed records) for the section bookkeeping; a pass that removes
-records also copies the records (the subset) and regroups them (one argsort).
+records also compacts the records in place (:meth:`~.discretize.Records.remove`: O(R) moves,
+no second set of records) and regroups them (one argsort: its tie order is part of the bytes,
+and an unstable sort of the remaining keys does not keep the old grouping's tie order, so the
+grouping cannot be derived from the old one).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from textile_dsl.generator.discretize import Records
+from textile_dsl.generator.discretize import Records, compact
 from textile_dsl.generator.zorder import group_points, size_classes
 from textile_dsl.geometry import Z_TOL
 from textile_dsl.topology.cycles import cyclic_sets, on_cycle
@@ -43,6 +46,8 @@ __all__ = ["break_cycles", "count_cyclic", "MAX_PASSES"]
 MAX_PASSES = 8
 #: points per block of the (P, k, k) cycle search (bounds its temporaries)
 _BLOCK = 32768
+#: records per block of the dilation's per-record arithmetic (bounds its temporaries)
+_REC_BLOCK = 1 << 18
 
 
 def _point_ids(rec: Records, ny: int) -> np.ndarray:
@@ -99,13 +104,45 @@ def _record_ranges(start: np.ndarray, count: np.ndarray) -> np.ndarray:
     return np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))
 
 
+def _dilate(rec: Records, touched: np.ndarray) -> None:
+    """Dilate the sections ``touched`` (sorted) uniformly in z back to their target areas, in place.
+
+    About each record's mid-point: zlo, zhi = mid -/+ 0.5 (zhi - zlo) f, f = 1 outside the
+    touched sections.  The expression is evaluated for every record, as the bits of
+    mid -/+ half need, a block of records at a time (no full-length temporaries).
+    """
+    start = rec.sec_start
+    cur = _section_areas(rec, touched, start)
+    okf = cur > 0
+    ts = touched[okf]
+    fac = rec.sec_area[ts] / cur[okf]
+    r = _record_ranges(start[ts], rec.sec_count[ts])  # increasing: sections are contiguous, in order
+    f = np.repeat(fac, rec.sec_count[ts])
+    zlo, zhi = rec.zlo, rec.zhi
+    for b0 in range(0, len(zlo), _REC_BLOCK):
+        b1 = min(b0 + _REC_BLOCK, len(zlo))
+        lo, hi = zlo[b0:b1], zhi[b0:b1]  # views: written back in place
+        half = np.subtract(hi, lo)
+        half *= 0.5
+        a, b = np.searchsorted(r, [b0, b1])
+        half[r[a:b] - b0] *= f[a:b]
+        np.add(lo, hi, out=hi)
+        hi *= 0.5  # hi now holds the mid-points
+        np.subtract(hi, half, out=lo)
+        np.add(hi, half, out=hi)
+
+
 def break_cycles(rec: Records, Oz, ny: int):
     """Remove cyclic O^(z) conflicts at grid points (see module docstring).
+
+    ``rec`` is consumed: records are removed from it in place (its arrays become shorter
+    views of the same buffers, and ``zlo``, ``zhi`` are rewritten), so that a caller holding it
+    does not keep a second set of records alive.  Pass ``rec.copy()`` to keep the input.
 
     Returns
     -------
     Records, dict
-        Records (a subset; sections stay contiguous) and counters
+        Records (``rec`` itself, a subset of its records; sections stay contiguous) and counters
         ``cycle_points`` (points that had a cycle), ``cycle_records_removed`` and
         ``cycle_unresolved`` (cyclic points none of whose cyclic members is a section edge).
         ``info["groups"]`` is ``(key, (order, starts, sizes))``, the grid point id of every
@@ -177,31 +214,12 @@ def break_cycles(rec: Records, Oz, ny: int):
         new_count = rec.sec_count - np.bincount(sd, minlength=S)
         new_col0 = np.where(dropped_first, rec.sec_col0 + 1, rec.sec_col0)
         info["cycle_records_removed"] += len(drop)
-        del key, groups, order, starts, sizes  # of the records before the removal: regrouped below
-        keep = np.ones(len(rec.tow), bool)
-        keep[drop] = False
+        del groups, order, starts, sizes  # of the records before the removal: regrouped below
         touched = np.unique(sd)
-        rec = rec.subset(keep, new_col0, new_count)
-        del keep
-        # uniform dilation of the touched sections back to their target areas, about each record's
-        # mid-point: zlo, zhi = mid -/+ 0.5 (zhi - zlo) f, f = 1 outside the touched sections (the
-        # expression is evaluated for every record, as the bits of mid -/+ half need)
-        new_start = rec.sec_start
-        cur = _section_areas(rec, touched, new_start)
-        okf = cur > 0
-        ts = touched[okf]
-        fac = rec.sec_area[ts] / cur[okf]
-        zlo, zhi = rec.zlo, rec.zhi  # fresh arrays of the subset: updated in place
-        half = np.subtract(zhi, zlo)
-        half *= 0.5
-        r = _record_ranges(new_start[ts], rec.sec_count[ts])
-        half[r] *= np.repeat(fac, rec.sec_count[ts])
-        np.add(zlo, zhi, out=zhi)
-        zhi *= 0.5  # zhi now holds the mid-points
-        np.subtract(zhi, half, out=zlo)
-        np.add(zhi, half, out=zhi)
-        del half
-        key = _point_ids(rec, ny)
+        # in place: the caller's records are these (no second set of records is allocated)
+        rec = rec.remove(drop, new_col0, new_count)
+        key = compact(key, drop)  # = _point_ids of the remaining records
+        _dilate(rec, touched)
         groups = group_points(key)
     else:  # out of passes: count the points still cyclic (left to the z-ordering, reported there)
         info["cycle_unresolved"] = count_cyclic(rec, Oz, ny, groups=groups)

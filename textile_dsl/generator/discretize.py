@@ -39,13 +39,16 @@ from textile_dsl.generator.grid import Grid
 from textile_dsl.generator.trial import Sections
 from textile_dsl.geometry import ellipse_height
 
-__all__ = ["Records", "discretize", "ellipse_geometry", "MAX_RECORDS"]
+__all__ = ["Records", "compact", "discretize", "ellipse_geometry", "COMPACT_MAX", "MAX_RECORDS"]
 
 #: refuse specimens with more records than this before allocating them (the pipeline's peak
 #: memory is about 250 bytes per record: 2.6 M records, 650 MB for a 100 x 100 mm angle interlock)
 MAX_RECORDS = 40_000_000
 #: records per block of the per-record arithmetic (bounds its temporaries)
 _BLOCK = 1 << 18
+#: at most this many removals are compacted within the buffers (ours: above a few dozen, the
+#: per-run loop of :func:`compact` costs more time than one boolean gather into a new array)
+COMPACT_MAX = 64
 
 
 @dataclass
@@ -140,6 +143,42 @@ class Records:
             self.sec_dc,
         )
         return r
+
+    def remove(self, drop: np.ndarray, sec_col0: np.ndarray, sec_count: np.ndarray) -> Records:
+        """Remove the records ``drop`` (sorted, distinct indices) in place; new section extents.
+
+        Each record array is compacted within its own buffer (:func:`compact`) and replaced by a
+        view of its first ``R - len(drop)`` elements: no second set of records is allocated, so
+        holders of this object see the new records too.  The values are those of
+        ``subset(keep, ...)`` with ``keep`` false at ``drop``.  Returns ``self``.
+        """
+        for f in ("tow", "i", "j", "zlo", "zhi"):
+            setattr(self, f, compact(getattr(self, f), drop))
+        self.sec_col0 = sec_col0
+        self.sec_count = sec_count
+        return self
+
+
+def compact(a: np.ndarray, drop: np.ndarray) -> np.ndarray:
+    """Remove the elements ``drop`` (sorted, distinct indices) of the 1-d ``a`` in place.
+
+    The kept elements are moved down within ``a``'s buffer, in order, in chunks of ``_BLOCK``
+    (bounded temporaries); returns the view ``a[: len(a) - len(drop)]``.  O(len(a) - drop[0])
+    element moves; above ``COMPACT_MAX`` removals, one boolean gather into a new array instead.
+    """
+    n, m = len(a), len(drop)
+    if m == 0:
+        return a
+    if m > COMPACT_MAX:
+        keep = np.ones(n, bool)
+        keep[drop] = False
+        return a[keep]
+    ends = np.append(drop, n).tolist()
+    for t in range(m):  # the kept run after drop[t] moves down by t + 1
+        for c0 in range(ends[t] + 1, ends[t + 1], _BLOCK):
+            c1 = min(c0 + _BLOCK, ends[t + 1])
+            a[c0 - t - 1 : c1 - t - 1] = a[c0:c1]  # overlapping: numpy copies as if via a temporary
+    return a[: n - m]
 
 
 def ellipse_geometry(area, aspect, angle_deg):
