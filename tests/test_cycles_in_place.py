@@ -99,3 +99,20 @@ def test_break_cycles_keeps_the_other_records_in_place(records, cyclic, in_place
         same = np.repeat(out.sec_count == rec0.sec_count, out.sec_count)
         np.testing.assert_allclose(out.zlo[same], rec0.zlo[keep][same], rtol=0, atol=1e-12)
         np.testing.assert_allclose(out.zhi[same], rec0.zhi[keep][same], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_grouping_of_the_remaining_records_is_derived_without_a_sort(seed):
+    from textile_dsl.generator.zorder import drop_from_groups, group_points
+
+    rng = np.random.default_rng(seed)
+    R = int(rng.integers(1, 3000))
+    key = rng.integers(0, max(1, R // int(rng.integers(1, 6))), R).astype(np.int64)
+    m = int(rng.integers(0, R))  # up to all but one record
+    drop = np.unique(rng.choice(R, m, replace=False)) if m else np.zeros(0, np.int64)
+    keep = np.ones(R, bool)
+    keep[drop] = False
+    got = drop_from_groups(group_points(key), drop)
+    want = group_points(key[keep])
+    for a, b in zip(got, want):
+        assert a.dtype == b.dtype and np.array_equal(a, b)

@@ -26,9 +26,8 @@ Notes
 O(sum over points with k >= 3 of k log k) to find the candidate points, plus O(k^3 log k) for
 each candidate and O(S + removed records) for the section bookkeeping; a pass that removes
 records also compacts the records in place (:meth:`~.discretize.Records.remove`: O(R) moves,
-no second set of records) and regroups them (one argsort: its tie order is part of the bytes,
-and an unstable sort of the remaining keys does not keep the old grouping's tie order, so the
-grouping cannot be derived from the old one).
+no second set of records) and derives their grouping from the old one
+(:func:`~.zorder.drop_from_groups`: the grouping sorts stably, so removing records keeps it).
 """
 
 from __future__ import annotations
@@ -36,7 +35,7 @@ from __future__ import annotations
 import numpy as np
 
 from textile_dsl.generator.discretize import Records, compact
-from textile_dsl.generator.zorder import group_points, size_classes
+from textile_dsl.generator.zorder import drop_from_groups, group_points, size_classes
 from textile_dsl.geometry import Z_TOL
 from textile_dsl.topology.cycles import cyclic_sets, on_cycle
 
@@ -214,13 +213,13 @@ def break_cycles(rec: Records, Oz, ny: int):
         new_count = rec.sec_count - np.bincount(sd, minlength=S)
         new_col0 = np.where(dropped_first, rec.sec_col0 + 1, rec.sec_col0)
         info["cycle_records_removed"] += len(drop)
-        del groups, order, starts, sizes  # of the records before the removal: regrouped below
+        del order, starts, sizes
         touched = np.unique(sd)
         # in place: the caller's records are these (no second set of records is allocated)
         rec = rec.remove(drop, new_col0, new_count)
         key = compact(key, drop)  # = _point_ids of the remaining records
         _dilate(rec, touched)
-        groups = group_points(key)
+        groups = drop_from_groups(groups, drop)  # = group_points(key), without a sort
     else:  # out of passes: count the points still cyclic (left to the z-ordering, reported there)
         info["cycle_unresolved"] = count_cyclic(rec, Oz, ny, groups=groups)
     info["groups"] = (key, groups)

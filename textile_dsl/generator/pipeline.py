@@ -159,7 +159,7 @@ def _contacts(tow, i, j, zlo, zhi, groups):
 def _sorted_occupancy(rec, g) -> Occupancy:
     """Copy of the records as an Occupancy sorted by (tow, i, j) (one int64 key, one argsort)."""
     key = (rec.tow.astype(np.int64) * g.nx + rec.i) * g.ny + rec.j
-    o = np.argsort(key)
+    o = np.argsort(key, kind="stable")
     return Occupancy(rec.tow[o], rec.i[o], rec.j[o], rec.zlo[o], rec.zhi[o])
 
 
@@ -287,7 +287,7 @@ def generate(
     del chk, groups, sys_z
     npg = g.nx * g.ny
     okey = rec.tow.astype(np.int64) * npg + rec.i.astype(np.int64) * g.ny + rec.j
-    srt = np.argsort(okey)  # keys are unique: one record per (tow, grid point)
+    srt = np.argsort(okey, kind="stable")  # keys are unique: one record per (tow, grid point)
     okey = okey[srt]
     cols = [rec.tow, rec.i, rec.j, rec.zlo, rec.zhi]
     del rec

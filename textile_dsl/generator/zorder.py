@@ -57,7 +57,16 @@ from textile_dsl.geometry import Z_TOL
 #: thickness were told apart by their round-off, which differs between a specimen and its tiling.
 ANCHOR_TOL = 1e-9
 
-__all__ = ["ANCHOR_TOL", "zorder", "group_points", "size_classes", "pair_errors", "point_errors", "row_order"]
+__all__ = [
+    "ANCHOR_TOL",
+    "zorder",
+    "group_points",
+    "drop_from_groups",
+    "size_classes",
+    "pair_errors",
+    "point_errors",
+    "row_order",
+]
 
 
 #: Records per block of the sorted keys in :func:`group_points` (ours: bounds a temporary).
@@ -65,15 +74,19 @@ _GROUP_BLOCK = 1 << 18
 
 
 def group_points(key: np.ndarray):
-    """Group records by grid point: (order, starts, sizes), arbitrary order inside a group.
+    """Group records by grid point: (order, starts, sizes), records in index order inside a group.
 
-    One unstable ``argsort`` of the int64 point ids (much faster than a multi-key
-    ``lexsort``); use :func:`size_classes` to get each group sorted by z.
+    One stable ``argsort`` of the int64 point ids (much faster than a multi-key ``lexsort``; the
+    records come in runs of increasing ids, which the stable sort merges).  Stable, so that the
+    grouping is defined by the records alone, not by the tie order of the CPU's sort kernel
+    (numpy's unstable sort differs between SIMD variants), and so that removing records keeps it
+    (:func:`drop_from_groups`).  Use :func:`size_classes` to get each group sorted by z.
     """
     R = len(key)
     # record indices fit int32 (the generator refuses more than MAX_RECORDS records): half the memory
     idx = np.int32 if R < 2**31 - 1 else np.int64
-    order: npt.NDArray[np.signedinteger] = np.argsort(key).astype(idx)  # the int64 one is freed at once
+    # the int64 permutation is freed at once
+    order: npt.NDArray[np.signedinteger] = np.argsort(key, kind="stable").astype(idx)
     if R == 0:
         e = np.zeros(0, idx)
         return order, e, e
@@ -87,6 +100,47 @@ def group_points(key: np.ndarray):
     del brk
     sizes = np.diff(np.append(starts, R).astype(idx))
     return order, starts, sizes
+
+
+def drop_from_groups(groups, drop: np.ndarray):
+    """:func:`group_points` of the records left after removing the records ``drop``.
+
+    ``groups`` is :func:`group_points` of R records and ``drop`` sorted unique indices among them;
+    the remaining records are renumbered in order (as :func:`~.discretize.compact` leaves them).
+    Because the grouping sorts stably, the result equals :func:`group_points` of the remaining
+    records' keys, without sorting again.
+
+    Notes
+    -----
+    O(R) for the renumbering plus O(m log R) for the m removed records; no sort of the keys.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> key = np.array([5, 3, 5, 3, 7])
+    >>> g = drop_from_groups(group_points(key), np.array([1, 4]))
+    >>> [a.tolist() for a in g] == [a.tolist() for a in group_points(np.array([5, 5, 3]))]
+    True
+    """
+    order, starts, sizes = groups
+    drop = np.asarray(drop, np.int64)
+    if len(drop) == 0:
+        return order, starts, sizes
+    R = len(order)
+    gone = np.zeros(R, bool)
+    gone[drop] = True
+    gone_at = gone[order]  # which positions of the grouping held a removed record
+    pos = np.flatnonzero(gone_at)
+    del gone
+    new_order = order[~gone_at]
+    del gone_at
+    new_order -= np.searchsorted(drop, new_order).astype(new_order.dtype)  # renumber in order
+    g = np.searchsorted(starts, pos, side="right") - 1  # the group of each removed position
+    new_sizes = sizes - np.bincount(g, minlength=len(sizes)).astype(sizes.dtype)
+    new_sizes = new_sizes[new_sizes > 0]
+    new_starts = np.zeros(len(new_sizes), starts.dtype)
+    np.cumsum(new_sizes[:-1], out=new_starts[1:])
+    return new_order, new_starts, new_sizes
 
 
 def size_classes(order, starts, sizes, zkey=None, kmin=2):
