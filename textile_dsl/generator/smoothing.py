@@ -35,13 +35,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from textile_dsl._util import segment_ids
+from textile_dsl._util import segment_ids, segment_offsets
 from textile_dsl.generator.discretize import Records
 from textile_dsl.generator.torus import Torus
-from textile_dsl.generator.zorder import group_points, size_classes
+from textile_dsl.generator.zorder import group_points
 from textile_dsl.geometry import Z_TOL
 
 __all__ = ["smooth_surfaces", "fibre_neighbours", "restack_in_order", "CONTACT_TOL"]
+
+#: entries per block of the blocked loops, so that their temporaries stay in cache (ours: a
+#: speed setting, no effect on the results)
+_BLOCK = 1 << 15
+#: largest k for which the records of a point are ranked by pairwise comparisons (ours; above
+#: it a general stable sort is used, with the same result)
+_RANK_K = 8
 
 #: two intervals at a point whose ends are this close (mm) touch: a z-contact (ours; the
 #: z-ordering makes its contacts exactly contiguous, so any tolerance far below the grid's
@@ -50,14 +57,20 @@ CONTACT_TOL = 1e-9
 
 
 def fibre_neighbours(
-    rec: Records, topology, grid, which: np.ndarray | None = None, torus: Torus | None = None
+    rec: Records,
+    topology,
+    grid,
+    which: np.ndarray | None = None,
+    torus: Torus | None = None,
+    missing: int = 0,
 ):
     """Along-fibre neighbours of records ``which`` (default all) on rows r-1 and r+1.
 
     Returns, for k = -1, +1, (i0, i1, w0, w1, ok): the two records bracketing the
     neighbour position (linear interpolation weights w0, w1, zero where missing) and
     whether it exists; ``i1``/``w1`` are None when no tow is oblique to the grid, and ``w0``
-    is then ``ok`` itself (a boolean 0/1 weight).  Indices are int32.
+    is then ``ok`` itself (a boolean 0/1 weight).  Indices are int32; a missing neighbour's
+    index is ``missing`` (its weight is 0).
 
     With ``torus`` (a periodic-deviation specimen, :mod:`.torus`) the neighbourhood wraps
     around the specimen: the neighbour on row r+-1 is the record, in whichever specimen tow,
@@ -67,20 +80,17 @@ def fibre_neighbours(
     Notes
     -----
     O(records): the neighbour section of section s is s +- 1, so everything about it is looked
-    up per section and gathered once per record (int32 throughout, no int64 temporaries).
+    up per section and gathered once per record (int32 throughout, no int64 temporaries).  With
+    no oblique tow, record r's neighbour is r plus a per-section offset, and the records without
+    one (a prefix and a suffix of each section) are listed directly: one repeat and one add per
+    record.
     With ``torus``, O(records log records): one sort of the records' (class, column) keys.
     """
     if torus is not None:
-        return _torus_neighbours(rec, topology, grid, which, torus)
+        return _torus_neighbours(rec, topology, grid, which, torus, missing)
     S = len(rec.sec_count)
     # sections are sorted by (tow, row) and every tow has one section per marching row
     # (possibly empty), so section (t, r + k) is section (t, r) + k: no dense table needed
-    rs = np.repeat(np.arange(S, dtype=np.int32), rec.sec_count)
-    if which is not None:
-        rs = rs[which]
-        c = np.where(rec.sec_axis[rs] == 0, rec.j[which], rec.i[which]).astype(np.int32)
-    else:
-        c = np.where(rec.sec_axis[rs] == 0, rec.j, rec.i).astype(np.int32)
     start = rec.sec_start
     ax = rec.sec_axis
     n = np.asarray(topology.tow_normal, dtype=float)
@@ -95,6 +105,14 @@ def fibre_neighbours(
     srange = np.arange(S)
     row = rec.sec_row.astype(np.int64)
     out: list[tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray]] = []
+    if not oblique and which is None:
+        return _aligned_neighbours(rec, start, row, nrow_s, missing)
+    rs = np.repeat(np.arange(S, dtype=np.int32), rec.sec_count)
+    if which is not None:
+        rs = rs[which]
+        c = np.where(rec.sec_axis[rs] == 0, rec.j[which], rec.i[which]).astype(np.int32)
+    else:
+        c = np.where(rec.sec_axis[rs] == 0, rec.j, rec.i).astype(np.int32)
     for k in (-1, 1):
         okr = (row + k >= 0) & (row + k < nrow_s)
         s2c = np.where(okr, srange + k, 0)
@@ -109,7 +127,7 @@ def fibre_neighbours(
             inside &= c < c1[rs]
             i0 = off[rs]
             i0 += c
-            i0[~inside] = 0
+            i0[~inside] = missing
             out.append((i0, None, inside, None, inside))
             continue
         cf = c + k * drift_s[rs]
@@ -129,11 +147,49 @@ def fibre_neighbours(
         good = tot > 1e-12
         w0 = np.where(good, w0 / np.where(good, tot, 1.0), 0.0)
         w1 = np.where(good, w1 / np.where(good, tot, 1.0), 0.0)
-        out.append((np.maximum(idx[0], 0), np.maximum(idx[1], 0), w0, w1, good))
+        out.append(
+            (np.where(idx[0] >= 0, idx[0], missing), np.where(idx[1] >= 0, idx[1], missing), w0, w1, good)
+        )
     return out
 
 
-def _torus_neighbours(rec: Records, topology, grid, which, torus: Torus):
+def _aligned_neighbours(rec: Records, start, row, nrow_s, missing: int):
+    """:func:`fibre_neighbours` of all records when every tow runs along a grid axis.
+
+    Record r (offset o in section s) has its neighbour at ``r + delta_s`` in section s + k if
+    its column is in that section's range, i.e. for o in ``[a_s, b_s)``; the others are a
+    prefix and a suffix of the section, few, and are listed directly.
+    """
+    S = len(rec.sec_count)
+    R = int(rec.sec_count.sum())
+    cnt = rec.sec_count.astype(np.int64)
+    col0 = rec.sec_col0.astype(np.int64)
+    base = start - col0  # record of column c of section s: base[s] + c
+    ar = np.arange(R, dtype=np.int32)
+    out = []
+    for k in (-1, 1):
+        okr = (row + k >= 0) & (row + k < nrow_s)
+        s2c = np.where(okr, np.arange(S) + k, 0)
+        a_s = np.where(okr, np.clip(col0[s2c] - col0, 0, cnt), 0)
+        b_s = np.where(okr, np.clip(col0[s2c] + cnt[s2c] - col0, 0, cnt), 0)
+        b_s = np.maximum(a_s, b_s)
+        i0 = np.repeat((base[s2c] - base).astype(np.int32), cnt)
+        i0 += ar
+        tail = cnt - b_s
+        miss = np.concatenate(
+            [
+                np.repeat(start, a_s) + segment_offsets(a_s),
+                np.repeat(start + b_s, tail) + segment_offsets(tail),
+            ]
+        )
+        i0[miss] = missing
+        inside = np.ones(R, bool)
+        inside[miss] = False
+        out.append((i0, None, inside, None, inside))
+    return out
+
+
+def _torus_neighbours(rec: Records, topology, grid, which, torus: Torus, missing: int):
     """:func:`fibre_neighbours` on the torus: looked up by (section class, column mod N)."""
     rs_all = segment_ids(rec.sec_count)
     ax = rec.sec_axis
@@ -158,7 +214,7 @@ def _torus_neighbours(rec: Records, topology, grid, which, torus: Torus):
     def find(target):
         p = np.minimum(np.searchsorted(ks, target), max(len(ks) - 1, 0))
         ok = ks[p] == target if len(ks) else np.zeros(len(target), bool)
-        return np.where(ok, order[p], 0).astype(np.int32), ok
+        return np.where(ok, order[p], missing).astype(np.int32), ok
 
     out: list[tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray]] = []
     for k in (-1, 1):
@@ -204,43 +260,242 @@ def restack_in_order(lo: np.ndarray, hi: np.ndarray, joined: np.ndarray | None =
 
     Notes
     -----
-    O(P k^2) at worst (at most k merging rounds of O(P k)).
+    O(P k^2) at worst (at most k merging rounds of O(P k)); the work is done by
+    :func:`_restack_t` in the (k, P) layout.
     """
-    lo, hi = lo.copy(), hi.copy()
+    lo = np.asarray(lo, float)
+    hi = np.asarray(hi, float)
     P, k = lo.shape
     if k < 2 or P == 0:
+        return lo.copy(), hi.copy()
+    jt = None if joined is None else np.ascontiguousarray(np.asarray(joined, bool).T)
+    lo_t, hi_t = _restack_t(np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T), jt)
+    return np.ascontiguousarray(lo_t.T), np.ascontiguousarray(hi_t.T)
+
+
+def _restack_t(lo: np.ndarray, hi: np.ndarray, joined: np.ndarray | None):
+    """:func:`restack_in_order` in the transposed layout: ``lo``, ``hi`` (k, P), ``joined`` (k - 1, P).
+
+    Overwrites and returns ``lo`` and ``hi``.  A block is a run of positions not separated
+    by ``sep``; its sums (length, first moment, mid-points), size and least offset are
+    forward scans along the k positions, restarted at every separation, then carried back
+    over the block.  The scans add in the same order as a ``bincount`` over the block ids
+    (from 0.0, member by member, bottom to top), so the result has the same bits.
+    """
+    k, P = lo.shape
+    if k < 2 or P == 0:
         return lo, hi
-    sep = np.ones((P, k - 1), bool) if joined is None else ~joined
-    ln = hi - lo
-    m1 = 0.5 * (hi * hi - lo * lo)
-    mid = 0.5 * (hi + lo)
-    cs = np.cumsum(ln, axis=1)
-    cs_ex = np.concatenate([np.zeros((P, 1)), cs[:, :-1]], axis=1)
-    rows = (np.arange(P) * k)[:, None]
+    sep = np.ones((k - 1, P), bool) if joined is None else ~joined
+    # the members' lengths, first moments and mid-points, stacked: one scan for the three sums
+    q = np.empty((k, 3, P))
+    np.subtract(hi, lo, out=q[:, 0])
+    q[:, 1] = 0.5 * (hi * hi - lo * lo)
+    q[:, 2] = 0.5 * (hi + lo)
+    ln = q[:, 0]
+    cs = np.cumsum(ln, axis=0)
+    cs_ex = np.empty_like(cs)
+    cs_ex[0] = 0.0
+    cs_ex[1:] = cs[:-1]
     pending = joined is not None and bool(joined.any())  # joined blocks are re-stacked at least once
+    tot = np.empty((k, 3, P))
+    n = np.empty((k, P), np.int64)
+    off = np.empty((k, P))
     for _ in range(k):
-        viol = hi[:, :-1] > lo[:, 1:] + Z_TOL
+        viol = hi[:-1] > lo[1:] + Z_TOL
         if not viol.any() and not pending:
             break
         pending = False
         sep &= ~viol
-        bid = np.concatenate([np.zeros((P, 1), np.int64), np.cumsum(sep, axis=1)], axis=1)
-        gid = (rows + bid).ravel()
-        n = P * k
-        L = np.bincount(gid, ln.ravel(), minlength=n)
-        M1 = np.bincount(gid, m1.ravel(), minlength=n)
-        cnt = np.bincount(gid, minlength=n)
-        mm = np.bincount(gid, mid.ravel(), minlength=n) / np.maximum(cnt, 1)
+        # forward: running sums, counts and minimum of cs_ex within each block
+        tot[0] = 0.0
+        tot[0] += q[0]
+        n[0] = 1
+        off[0] = cs_ex[0]
+        for a in range(1, k):
+            s = sep[a - 1]
+            np.copyto(tot[a], tot[a - 1])
+            np.copyto(tot[a], 0.0, where=s)  # a block starts from 0.0, as bincount's sums do
+            tot[a] += q[a]
+            np.add(n[a - 1], 1, out=n[a])
+            n[a][s] = 1
+            np.minimum(off[a - 1], cs_ex[a], out=off[a])
+            np.copyto(off[a], cs_ex[a], where=s)
+        # backward: each member takes its block's totals (those of the block's last member)
+        for a in range(k - 2, -1, -1):
+            s = ~sep[a]
+            np.copyto(tot[a], tot[a + 1], where=s)
+            np.copyto(n[a], n[a + 1], where=s)
+            np.copyto(off[a], off[a + 1], where=s)
+        L, M1, Sm = tot[:, 0], tot[:, 1], tot[:, 2]
+        mm = Sm / n
         centre = np.where(L > 0, M1 / np.where(L > 0, L, 1.0), mm)
         base = centre - 0.5 * L
-        off = np.full(n, np.inf)
-        np.minimum.at(off, gid, cs_ex.ravel())
-        multi = (cnt[gid] > 1).reshape(P, k)
-        new_lo = (base[gid] + (cs_ex.ravel() - off[gid])).reshape(P, k)
-        new_hi = (base[gid] + (cs.ravel() - off[gid])).reshape(P, k)
-        lo = np.where(multi, new_lo, lo)
-        hi = np.where(multi, new_hi, hi)
+        multi = n > 1
+        np.copyto(lo, base + (cs_ex - off), where=multi)
+        np.copyto(hi, base + (cs - off), where=multi)
     return lo, hi
+
+
+def _stable_sort_stack(I: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+    """Sort the k records of each column of (k, P) ``I``, ``lo``, ``hi`` by ``lo + 1e-6 hi``, stably.
+
+    Returns the sorted copies: the same order as ``argsort(..., axis=0, kind="stable")``
+    (records of equal key keep their order).  For small k each record's rank is counted from
+    the k (k - 1) / 2 pairwise comparisons (a later record goes first only if strictly lower)
+    and the columns are scattered once, without a per-column sort.
+    """
+    k, P = lo.shape
+    zk = np.multiply(hi, 1e-6)
+    zk += lo
+    if k > _RANK_K or np.isnan(zk).any():  # a general sort (NaNs last, as argsort puts them)
+        pos = np.argsort(zk, axis=0, kind="stable")
+        pos *= P
+        pos += np.arange(P)
+        return I.take(pos), lo.take(pos), hi.take(pos)
+    # rank of record a: a, plus the later records strictly below it, minus the earlier ones above
+    rank = np.empty((k, P), np.intp)
+    rank[:] = np.arange(k)[:, None]
+    for a in range(k - 1):
+        for b in range(a + 1, k):
+            lt = zk[b] < zk[a]
+            rank[a] += lt
+            rank[b] -= lt
+    del zk
+    rank *= P
+    rank += np.arange(P)  # flat position of each record in the sorted stack
+    out = []
+    for X in (I, lo, hi):
+        Y = np.empty_like(X)
+        Y.reshape(-1)[rank.reshape(-1)] = X.reshape(-1)
+        out.append(Y)
+    return out
+
+
+def _recorrect(I, zlo, zhi, lo_new, hi_new):
+    """Check and re-correct the points of (k, P) record indices ``I`` (any order in a column).
+
+    Returns (points re-stacked, points restored, change in the number of records that differ
+    from their pre-smoothing interval).  Writes the re-corrected intervals into ``lo_new``,
+    ``hi_new``.
+    """
+    I, LO, HI = _stable_sort_stack(I, zlo.take(I, mode="clip"), zhi.take(I, mode="clip"))
+    NL = lo_new.take(I, mode="clip")
+    NH = hi_new.take(I, mode="clip")
+    # contacts before smoothing (touching within CONTACT_TOL, zero-length records included)
+    joined = np.abs(LO[1:] - HI[:-1]) <= CONTACT_TOL
+    bad = (NH[:-1] > NL[1:] + Z_TOL).any(axis=0)
+    bad |= (joined & (NL[1:] != NH[:-1])).any(axis=0)
+    if not bad.any():
+        return 0, 0, 0
+    c = np.flatnonzero(bad)
+    Ib, jb, LO, HI, NL, NH = I[:, c], joined[:, c], LO[:, c], HI[:, c], NL[:, c], NH[:, c]
+    before = int(np.count_nonzero((NL != LO) | (NH != HI)))
+    lo_b, hi_b = _restack_t(NL, NH, jb)
+    still = (hi_b[:-1] > lo_b[1:] + Z_TOL).any(axis=0)
+    still |= (jb & (lo_b[1:] != hi_b[:-1])).any(axis=0)
+    if still.any():
+        lo_b[:, still], hi_b[:, still] = LO[:, still], HI[:, still]
+    lo_new[Ib], hi_new[Ib] = lo_b, hi_b
+    after = int(np.count_nonzero((lo_b != LO) | (hi_b != HI)))
+    nstill = int(still.sum())
+    return len(c) - nstill, nstill, after - before
+
+
+def _moving_box(res: np.ndarray, nb, cnt: np.ndarray, recursions: int) -> np.ndarray:
+    """The moving box's recursions on ``res`` (length R + 1; slot R is what a missing neighbour reads).
+
+    Each pass is ``(d + sum_k w_k d[neighbour_k]) / count``, block by block (the gathered
+    neighbours stay in cache).  A missing neighbour has index R and weight 0: slot R holds
+    ``d[0] * 0.0``, which is what the gather of record 0 times the weight 0 gives, so the
+    grid-aligned case (boolean weights) reads it directly with no multiplication.
+    """
+    R = len(res) - 1
+    bufs = (np.empty(R + 1), np.empty(R + 1))
+    tmp = np.empty(min(_BLOCK, R))
+    d = res
+    d[R] = d[0] * 0.0
+    for it in range(recursions):
+        acc = bufs[it % 2]
+        for a in range(0, R, _BLOCK):
+            b = min(a + _BLOCK, R)
+            t = tmp[: b - a]
+            ac = acc[a:b]
+            np.copyto(ac, d[a:b])
+            for i0, i1, w0, w1, _g in nb:  # weights are 0 where the neighbour is missing
+                np.take(d, i0[a:b], out=t, mode="clip")
+                if i1 is not None:
+                    t *= w0[a:b]
+                ac += t
+                if i1 is not None:
+                    np.take(d, i1[a:b], out=t, mode="clip")
+                    t *= w1[a:b]
+                    ac += t
+            ac /= cnt[a:b]
+        acc[R] = acc[0] * 0.0
+        d = acc
+    return d
+
+
+def _seq_sum(x: np.ndarray, s, buf: np.ndarray):
+    """``s + x[0] + x[1] + ...`` added one by one, in order (as ``bincount`` adds its weights)."""
+    w = buf[: len(x)]
+    np.copyto(w, x)
+    w[0] += s
+    return np.add.accumulate(w, out=w)[-1]
+
+
+def _conserve_rmsd(rec: Records, res, d, sys_z, lab, nt):
+    """New intervals ``(lo, hi)`` in the buffers of ``res`` and ``d``: the modified moving box's rescaling.
+
+    Per label (tow) t: ``d = m1 + (d - m1) * sqrt(v0 / v1)`` (m, v the mean and variance of
+    ``res`` and ``d`` over the tow), then ``mid = sys_z + d`` and the interval keeps its length.
+    The sums run over the runs of records of one label (records are grouped by section, so an
+    open specimen's tow is one run), each run added in order to its label's sum, with the
+    operands and order of a ``bincount`` over the records: the same bits.
+    """
+    R = len(rec.zlo)
+    res, d = res[:R], d[:R]
+    cs = rec.sec_count
+    nz = cs > 0
+    ls, ss = lab[nz], rec.sec_start[nz]
+    brk = np.flatnonzero(np.r_[True, ls[1:] != ls[:-1]])
+    run_t = ls[brk].tolist()
+    run_a = ss[brk].tolist()
+    run_b = run_a[1:] + [R]
+    runs = list(zip(run_t, run_a, run_b))
+    n = np.bincount(lab, weights=cs, minlength=nt)  # records per label (exact: whole numbers)
+    nn = np.maximum(n, 1.0)
+    buf = np.empty(max((b - a for _, a, b in runs), default=0))
+    S0, S1 = np.zeros(nt), np.zeros(nt)
+    for t, a, b in runs:
+        S0[t] = _seq_sum(res[a:b], S0[t], buf)
+        S1[t] = _seq_sum(d[a:b], S1[t], buf)
+    m0, m1 = S0 / nn, S1 / nn
+    V0, V1 = np.zeros(nt), np.zeros(nt)
+    for t, a, b in runs:
+        w = buf[: b - a]
+        np.subtract(res[a:b], m0[t], out=w)
+        w *= w
+        V0[t] = _seq_sum(w, V0[t], buf)
+        np.subtract(d[a:b], m1[t], out=w)
+        w *= w
+        V1[t] = _seq_sum(w, V1[t], buf)
+    v0, v1 = V0 / nn, V1 / nn
+    scale = np.where(v1 > 0, np.sqrt(v0 / np.where(v1 > 0, v1, 1.0)), 1.0)
+    changed = 0
+    for t, a, b in runs:  # d = m1 + (d - m1) * scale; new_mid = sys_z + d; lo, hi = mid -+ half
+        dd = d[a:b]
+        dd -= m1[t]
+        dd *= scale[t]
+        dd += m1[t]
+        dd += sys_z[a:b]
+        half = buf[: b - a]
+        np.subtract(rec.zhi[a:b], rec.zlo[a:b], out=half)
+        half *= 0.5
+        lo = np.subtract(dd, half, out=res[a:b])
+        hi = np.add(dd, half, out=dd)
+        changed += int(np.count_nonzero((lo != rec.zlo[a:b]) | (hi != rec.zhi[a:b])))
+    return res, d, changed
 
 
 def smooth_surfaces(
@@ -276,69 +531,35 @@ def smooth_surfaces(
     -------
     dict
         Counters: points re-corrected, points restored, records changed.
+
+    Notes
+    -----
+    Time O(records * recursions); memory four float arrays of R + 1 entries besides the
+    neighbour tables (int32), all other temporaries per block (:data:`_BLOCK` entries) or per
+    tow.  The checks take each class of points with k records in blocks of (k, P) gathers.
     """
     info = {"smoothing_points_restored": 0, "smoothing_points_recorrected": 0, "smoothing_records_changed": 0}
     R = len(rec.zlo)
     if R == 0 or recursions <= 0:
         return info
-    # full-length float buffers, reused in place (same operations and operands as the plain
-    # expressions, so the same bits): res, two for the recursion, one scratch
-    res = np.add(rec.zlo, rec.zhi)
-    res *= 0.5  # mid
-    res -= sys_z
-    nb = fibre_neighbours(rec, topology, grid, torus=torus)
+    # the fluctuation mid - sys_z, with a spare slot R (what a missing neighbour reads)
+    res = np.empty(R + 1)
+    np.add(rec.zlo, rec.zhi, out=res[:R])
+    res[:R] *= 0.5  # mid
+    res[:R] -= sys_z
+    nb = fibre_neighbours(rec, topology, grid, torus=torus, missing=R)
     cnt = np.ones(R, np.uint8)  # 1 + neighbours present (1-3): exact, and cast to float on division
     for *_, g in nb:
         cnt += g
-    bufs = (np.empty(R), np.empty(R))
-    tmp = np.empty(R)
-    d = res
-    for it in range(recursions):
-        acc = bufs[it % 2]
-        np.copyto(acc, d)
-        for i0, i1, w0, w1, _g in nb:  # weights are 0 where the neighbour is missing
-            np.take(d, i0, out=tmp)
-            tmp *= w0
-            acc += tmp
-            if i1 is not None:
-                np.take(d, i1, out=tmp)
-                tmp *= w1
-                acc += tmp
-        acc /= cnt
-        d = acc
-    del nb, cnt, bufs
+    d = _moving_box(res, nb, cnt, recursions)
+    del nb, cnt
     # modified moving box: per tow, rescale the fluctuation so that its RMSD is conserved
     if torus is None:
-        nt = topology.n_tows
-        tow = rec.tow
+        nt, lab = topology.n_tows, rec.sec_tow
     else:  # one group per torus tow: its records over the box are one period of it
-        nt = torus.n_tows
-        tow = torus.tow[segment_ids(rec.sec_count)]
-    n = np.bincount(tow, minlength=nt).astype(float)
-    nn = np.maximum(n, 1.0)
-    m0 = np.bincount(tow, res, minlength=nt) / nn
-    m1 = np.bincount(tow, d, minlength=nt) / nn
-    np.take(m0, tow, out=tmp)
-    np.subtract(res, tmp, out=tmp)
-    tmp *= tmp
-    v0 = np.bincount(tow, tmp, minlength=nt) / nn
-    np.take(m1, tow, out=tmp)
-    np.subtract(d, tmp, out=tmp)
-    tmp *= tmp
-    v1 = np.bincount(tow, tmp, minlength=nt) / nn
-    scale = np.where(v1 > 0, np.sqrt(v0 / np.where(v1 > 0, v1, 1.0)), 1.0)
-    # d = m1[tow] + (d - m1[tow]) * scale[tow]; new_mid = sys_z + d
-    np.take(m1, tow, out=tmp)
-    d -= tmp
-    d *= scale[tow]
-    d += tmp
-    d += sys_z  # new_mid
-    half = tmp
-    np.subtract(rec.zhi, rec.zlo, out=half)
-    half *= 0.5
-    lo_new = np.subtract(d, half, out=res)
-    hi_new = np.add(d, half, out=d)
-    del half, tmp, d, res
+        nt, lab = torus.n_tows, torus.tow
+    lo_new, hi_new, changed = _conserve_rmsd(rec, res, d, sys_z, np.asarray(lab, np.intp), nt)
+    del res, d
     # validity: the pre-smoothing stacking order must still hold at every point; where it does not,
     # re-correct: re-stack the offending runs contiguously in that order (lengths and centre of
     # mass of each run kept); restore the point only if that fails
@@ -348,28 +569,21 @@ def smooth_surfaces(
         groups = group_points(key)
     order, starts, sizes = groups
     restored = recorrected = 0
-    zkey = np.multiply(rec.zhi, 1e-6)
-    zkey += rec.zlo  # rec.zlo + 1e-6 * rec.zhi
-    for _k, I in size_classes(order, starts, sizes, zkey):
-        lo_p, hi_p = lo_new[I], hi_new[I]
-        # contacts before smoothing (touching within CONTACT_TOL, zero-length records included)
-        joined = np.abs(rec.zlo[I[:, 1:]] - rec.zhi[I[:, :-1]]) <= CONTACT_TOL
-        bad = np.any(hi_p[:, :-1] > lo_p[:, 1:] + Z_TOL, axis=1)
-        bad |= np.any(joined & (lo_p[:, 1:] != hi_p[:, :-1]), axis=1)
-        del lo_p, hi_p
-        if not bad.any():
-            continue
-        Ib = I[bad]
-        jb = joined[bad]
-        lo_b, hi_b = restack_in_order(lo_new[Ib], hi_new[Ib], jb)
-        still = np.any(hi_b[:, :-1] > lo_b[:, 1:] + Z_TOL, axis=1)
-        still |= np.any(jb & (lo_b[:, 1:] != hi_b[:, :-1]), axis=1)
-        lo_b[still], hi_b[still] = rec.zlo[Ib[still]], rec.zhi[Ib[still]]
-        lo_new[Ib], hi_new[Ib] = lo_b, hi_b
-        recorrected += int((~still).sum())
-        restored += int(still.sum())
+    if len(sizes):
+        count = np.bincount(sizes)  # the group sizes present, without sorting the sizes
+        for kk in np.flatnonzero(count[2:]) + 2:
+            k = int(kk)
+            st = starts[sizes == k]
+            ar = np.arange(k, dtype=st.dtype)[:, None]
+            step = max(1, _BLOCK // k)
+            for a in range(0, len(st), step):
+                I = order.take(st[a : a + step] + ar, mode="clip")  # (k, P): one column per point
+                nr, ns, dc = _recorrect(I, rec.zlo, rec.zhi, lo_new, hi_new)
+                recorrected += nr
+                restored += ns
+                changed += dc
     info["smoothing_points_recorrected"] = recorrected
     info["smoothing_points_restored"] = restored
-    info["smoothing_records_changed"] = int(np.count_nonzero((lo_new != rec.zlo) | (hi_new != rec.zhi)))
+    info["smoothing_records_changed"] = changed
     rec.zlo, rec.zhi = lo_new, hi_new
     return info
