@@ -46,6 +46,8 @@ __all__ = ["smooth_surfaces", "fibre_neighbours", "restack_in_order", "CONTACT_T
 #: entries per block of the blocked loops, so that their temporaries stay in cache (ours: a
 #: speed setting, no effect on the results)
 _BLOCK = 1 << 15
+#: records per block of the stacking checks (ours, likewise: larger blocks, fewer calls in the re-stacking)
+_CHECK_BLOCK = 1 << 17
 #: largest k for which the records of a point are ranked by pairwise comparisons (ours; above
 #: it a general stable sort is used, with the same result)
 _RANK_K = 8
@@ -276,11 +278,11 @@ def restack_in_order(lo: np.ndarray, hi: np.ndarray, joined: np.ndarray | None =
 def _restack_t(lo: np.ndarray, hi: np.ndarray, joined: np.ndarray | None):
     """:func:`restack_in_order` in the transposed layout: ``lo``, ``hi`` (k, P), ``joined`` (k - 1, P).
 
-    Overwrites and returns ``lo`` and ``hi``.  A block is a run of positions not separated
-    by ``sep``; its sums (length, first moment, mid-points), size and least offset are
-    forward scans along the k positions, restarted at every separation, then carried back
-    over the block.  The scans add in the same order as a ``bincount`` over the block ids
-    (from 0.0, member by member, bottom to top), so the result has the same bits.
+    Overwrites and returns ``lo`` and ``hi``.  Each round merges the overlapping neighbours
+    into the blocks and re-stacks the blocks (:func:`_restack_round`).  A round changes only
+    the points whose blocks changed: those with an overlap, and in the first round those with
+    a joined pair; the others keep their values (a round's result depends only on the
+    blocks), so each round works on those points alone.
     """
     k, P = lo.shape
     if k < 2 or P == 0:
@@ -291,49 +293,77 @@ def _restack_t(lo: np.ndarray, hi: np.ndarray, joined: np.ndarray | None):
     np.subtract(hi, lo, out=q[:, 0])
     q[:, 1] = 0.5 * (hi * hi - lo * lo)
     q[:, 2] = 0.5 * (hi + lo)
-    ln = q[:, 0]
-    cs = np.cumsum(ln, axis=0)
+    cs = np.cumsum(q[:, 0], axis=0)
     cs_ex = np.empty_like(cs)
     cs_ex[0] = 0.0
     cs_ex[1:] = cs[:-1]
-    pending = joined is not None and bool(joined.any())  # joined blocks are re-stacked at least once
+    act = None  # the points of the round (None: all)
+    for r in range(k):
+        if act is None:
+            l, h = lo, hi
+        else:
+            l, h = lo[:, act], hi[:, act]
+        viol = h[:-1] > l[1:] + Z_TOL
+        need = viol.any(axis=0)
+        if r == 0 and joined is not None:  # joined blocks are re-stacked at least once
+            need |= ~sep.all(axis=0)
+        if not need.all():
+            c = np.flatnonzero(need)
+            if len(c) == 0:
+                break
+            act = c if act is None else act[c]
+            l, h, viol = l[:, c], h[:, c], viol[:, c]
+        if act is None:
+            sep &= ~viol
+            _restack_round(lo, hi, q, cs, cs_ex, sep)
+        else:
+            sp = sep[:, act] & ~viol
+            sep[:, act] = sp
+            _restack_round(l, h, q[:, :, act], cs[:, act], cs_ex[:, act], sp)
+            lo[:, act], hi[:, act] = l, h
+    return lo, hi
+
+
+def _restack_round(lo, hi, q, cs, cs_ex, sep):
+    """One round of :func:`_restack_t` on (k, P) arrays, in place: re-stack the blocks of ``sep``.
+
+    A block is a run of positions not separated by ``sep``; its sums (length, first moment,
+    mid-points), size and least offset are forward scans along the k positions, restarted at
+    every separation, then carried back over the block.  The scans add in the same order as a
+    ``bincount`` over the block ids (from 0.0, member by member, bottom to top), so the result
+    has the same bits.
+    """
+    k, P = lo.shape
     tot = np.empty((k, 3, P))
     n = np.empty((k, P), np.int64)
     off = np.empty((k, P))
-    for _ in range(k):
-        viol = hi[:-1] > lo[1:] + Z_TOL
-        if not viol.any() and not pending:
-            break
-        pending = False
-        sep &= ~viol
-        # forward: running sums, counts and minimum of cs_ex within each block
-        tot[0] = 0.0
-        tot[0] += q[0]
-        n[0] = 1
-        off[0] = cs_ex[0]
-        for a in range(1, k):
-            s = sep[a - 1]
-            np.copyto(tot[a], tot[a - 1])
-            np.copyto(tot[a], 0.0, where=s)  # a block starts from 0.0, as bincount's sums do
-            tot[a] += q[a]
-            np.add(n[a - 1], 1, out=n[a])
-            n[a][s] = 1
-            np.minimum(off[a - 1], cs_ex[a], out=off[a])
-            np.copyto(off[a], cs_ex[a], where=s)
-        # backward: each member takes its block's totals (those of the block's last member)
-        for a in range(k - 2, -1, -1):
-            s = ~sep[a]
-            np.copyto(tot[a], tot[a + 1], where=s)
-            np.copyto(n[a], n[a + 1], where=s)
-            np.copyto(off[a], off[a + 1], where=s)
-        L, M1, Sm = tot[:, 0], tot[:, 1], tot[:, 2]
-        mm = Sm / n
-        centre = np.where(L > 0, M1 / np.where(L > 0, L, 1.0), mm)
-        base = centre - 0.5 * L
-        multi = n > 1
-        np.copyto(lo, base + (cs_ex - off), where=multi)
-        np.copyto(hi, base + (cs - off), where=multi)
-    return lo, hi
+    # forward: running sums, counts and minimum of cs_ex within each block
+    tot[0] = 0.0
+    tot[0] += q[0]
+    n[0] = 1
+    off[0] = cs_ex[0]
+    for a in range(1, k):
+        s = sep[a - 1]
+        np.copyto(tot[a], tot[a - 1])
+        np.copyto(tot[a], 0.0, where=s)  # a block starts from 0.0, as bincount's sums do
+        tot[a] += q[a]
+        np.add(n[a - 1], 1, out=n[a])
+        n[a][s] = 1
+        np.minimum(off[a - 1], cs_ex[a], out=off[a])
+        np.copyto(off[a], cs_ex[a], where=s)
+    # backward: each member takes its block's totals (those of the block's last member)
+    for a in range(k - 2, -1, -1):
+        s = ~sep[a]
+        np.copyto(tot[a], tot[a + 1], where=s)
+        np.copyto(n[a], n[a + 1], where=s)
+        np.copyto(off[a], off[a + 1], where=s)
+    L, M1, Sm = tot[:, 0], tot[:, 1], tot[:, 2]
+    mm = Sm / n
+    centre = np.where(L > 0, M1 / np.where(L > 0, L, 1.0), mm)
+    base = centre - 0.5 * L
+    multi = n > 1
+    np.copyto(lo, base + (cs_ex - off), where=multi)
+    np.copyto(hi, base + (cs - off), where=multi)
 
 
 def _stable_sort_stack(I: np.ndarray, lo: np.ndarray, hi: np.ndarray):
@@ -363,12 +393,10 @@ def _stable_sort_stack(I: np.ndarray, lo: np.ndarray, hi: np.ndarray):
     del zk
     rank *= P
     rank += np.arange(P)  # flat position of each record in the sorted stack
-    out = []
-    for X in (I, lo, hi):
-        Y = np.empty_like(X)
-        Y.reshape(-1)[rank.reshape(-1)] = X.reshape(-1)
-        out.append(Y)
-    return out
+    src = np.empty(k * P, np.intp)  # the inverse: which record goes to each position
+    src[rank.reshape(-1)] = np.arange(k * P)
+    src = src.reshape(k, P)
+    return I.take(src), lo.take(src), hi.take(src)
 
 
 def _recorrect(I, zlo, zhi, lo_new, hi_new):
@@ -401,16 +429,22 @@ def _recorrect(I, zlo, zhi, lo_new, hi_new):
     return len(c) - nstill, nstill, after - before
 
 
-def _moving_box(res: np.ndarray, nb, cnt: np.ndarray, recursions: int) -> np.ndarray:
+def _moving_box(res: np.ndarray, nb, cnt: np.ndarray, recursions: int):
     """The moving box's recursions on ``res`` (length R + 1; slot R is what a missing neighbour reads).
 
     Each pass is ``(d + sum_k w_k d[neighbour_k]) / count``, block by block (the gathered
     neighbours stay in cache).  A missing neighbour has index R and weight 0: slot R holds
     ``d[0] * 0.0``, which is what the gather of record 0 times the weight 0 gives, so the
-    grid-aligned case (boolean weights) reads it directly with no multiplication.
+    grid-aligned case (boolean weights) reads it directly with no multiplication.  The passes
+    alternate between ``res`` and one more buffer, so ``res`` is overwritten.
+
+    Returns
+    -------
+    d, spare : ndarray (R + 1,)
+        The smoothed fluctuation and the other buffer (free).
     """
     R = len(res) - 1
-    bufs = (np.empty(R + 1), np.empty(R + 1))
+    bufs = (np.empty(R + 1), res)
     tmp = np.empty(min(_BLOCK, R))
     d = res
     d[R] = d[0] * 0.0
@@ -420,12 +454,16 @@ def _moving_box(res: np.ndarray, nb, cnt: np.ndarray, recursions: int) -> np.nda
             b = min(a + _BLOCK, R)
             t = tmp[: b - a]
             ac = acc[a:b]
-            np.copyto(ac, d[a:b])
+            first = True
             for i0, i1, w0, w1, _g in nb:  # weights are 0 where the neighbour is missing
                 np.take(d, i0[a:b], out=t, mode="clip")
                 if i1 is not None:
                     t *= w0[a:b]
-                ac += t
+                if first:  # d + t, as a copy of d plus t
+                    np.add(d[a:b], t, out=ac)
+                    first = False
+                else:
+                    ac += t
                 if i1 is not None:
                     np.take(d, i1[a:b], out=t, mode="clip")
                     t *= w1[a:b]
@@ -433,54 +471,76 @@ def _moving_box(res: np.ndarray, nb, cnt: np.ndarray, recursions: int) -> np.nda
             ac /= cnt[a:b]
         acc[R] = acc[0] * 0.0
         d = acc
-    return d
+    return d, bufs[recursions % 2]
 
 
-def _seq_sum(x: np.ndarray, s, buf: np.ndarray):
-    """``s + x[0] + x[1] + ...`` added one by one, in order (as ``bincount`` adds its weights)."""
+def _pair_sums(x: np.ndarray, y: np.ndarray, s: complex, buf: np.ndarray) -> complex:
+    """``s.real + x[0] + x[1] + ...`` and ``s.imag + y[0] + ...``, each added one by one, in order.
+
+    The order of a ``bincount`` over the weights.  The two chains run as the real and imaginary
+    parts of one complex accumulation (componentwise IEEE additions, so the same bits as two
+    real ones, at about the latency of one).
+    """
     w = buf[: len(x)]
-    np.copyto(w, x)
+    w.real = x
+    w.imag = y
     w[0] += s
-    return np.add.accumulate(w, out=w)[-1]
+    return complex(np.add.accumulate(w, out=w)[-1])
 
 
-def _conserve_rmsd(rec: Records, res, d, sys_z, lab, nt):
-    """New intervals ``(lo, hi)`` in the buffers of ``res`` and ``d``: the modified moving box's rescaling.
+def _conserve_rmsd(rec: Records, d, spare, sys_z, lab, nt):
+    """New intervals ``(lo, hi)`` in the buffers ``spare`` and ``d``: the modified moving box's rescaling.
 
-    Per label (tow) t: ``d = m1 + (d - m1) * sqrt(v0 / v1)`` (m, v the mean and variance of
-    ``res`` and ``d`` over the tow), then ``mid = sys_z + d`` and the interval keeps its length.
-    The sums run over the runs of records of one label (records are grouped by section, so an
-    open specimen's tow is one run), each run added in order to its label's sum, with the
-    operands and order of a ``bincount`` over the records: the same bits.
+    ``d`` is the smoothed fluctuation; the unsmoothed one, ``mid - sys_z``, is recomputed from
+    the records.  Per label (tow) t: ``d = m1 + (d - m1) * sqrt(v0 / v1)`` (m0, v0 and m1, v1 the
+    mean and variance of the unsmoothed and smoothed fluctuation over the tow), then
+    ``mid = sys_z + d`` and the interval keeps its length.  The sums run over the runs of records
+    of one label (records are grouped by section, so an open specimen's tow is one run), each
+    run added in order to its label's sum: the operands and order of a ``bincount`` over the
+    records, so the same bits.  All temporaries are per run.
+
+    Returns
+    -------
+    lo, hi : ndarray (R,)
+        Views of ``spare`` and ``d``.
+    changed : int
+        Records whose interval differs from the pre-smoothing one.
     """
     R = len(rec.zlo)
-    res, d = res[:R], d[:R]
+    d, lo_all = d[:R], spare[:R]
     cs = rec.sec_count
     nz = cs > 0
     ls, ss = lab[nz], rec.sec_start[nz]
     brk = np.flatnonzero(np.r_[True, ls[1:] != ls[:-1]])
-    run_t = ls[brk].tolist()
     run_a = ss[brk].tolist()
-    run_b = run_a[1:] + [R]
-    runs = list(zip(run_t, run_a, run_b))
+    runs = list(zip(ls[brk].tolist(), run_a, run_a[1:] + [R]))
     n = np.bincount(lab, weights=cs, minlength=nt)  # records per label (exact: whole numbers)
     nn = np.maximum(n, 1.0)
-    buf = np.empty(max((b - a for _, a, b in runs), default=0))
-    S0, S1 = np.zeros(nt), np.zeros(nt)
+    L = max((b - a for _, a, b in runs), default=0)
+    res = np.empty(L)
+    buf = np.empty(L, complex)
+
+    def fluctuation(a, b):  # mid - sys_z, as it was before smoothing
+        r = res[: b - a]
+        np.add(rec.zlo[a:b], rec.zhi[a:b], out=r)
+        r *= 0.5
+        r -= sys_z[a:b]
+        return r
+
+    S = np.zeros(nt, complex)  # sum of the unsmoothed (real) and smoothed (imag) fluctuation
     for t, a, b in runs:
-        S0[t] = _seq_sum(res[a:b], S0[t], buf)
-        S1[t] = _seq_sum(d[a:b], S1[t], buf)
-    m0, m1 = S0 / nn, S1 / nn
-    V0, V1 = np.zeros(nt), np.zeros(nt)
+        S[t] = _pair_sums(fluctuation(a, b), d[a:b], S[t], buf)
+    m0, m1 = S.real / nn, S.imag / nn
+    V = np.zeros(nt, complex)  # sums of squared deviations from m0 and m1
     for t, a, b in runs:
-        w = buf[: b - a]
-        np.subtract(res[a:b], m0[t], out=w)
-        w *= w
-        V0[t] = _seq_sum(w, V0[t], buf)
-        np.subtract(d[a:b], m1[t], out=w)
-        w *= w
-        V1[t] = _seq_sum(w, V1[t], buf)
-    v0, v1 = V0 / nn, V1 / nn
+        r = fluctuation(a, b)
+        r -= m0[t]
+        r *= r
+        q = lo_all[a:b]  # scratch until the interval is written
+        np.subtract(d[a:b], m1[t], out=q)
+        q *= q
+        V[t] = _pair_sums(r, q, V[t], buf)
+    v0, v1 = V.real / nn, V.imag / nn
     scale = np.where(v1 > 0, np.sqrt(v0 / np.where(v1 > 0, v1, 1.0)), 1.0)
     changed = 0
     for t, a, b in runs:  # d = m1 + (d - m1) * scale; new_mid = sys_z + d; lo, hi = mid -+ half
@@ -489,13 +549,13 @@ def _conserve_rmsd(rec: Records, res, d, sys_z, lab, nt):
         dd *= scale[t]
         dd += m1[t]
         dd += sys_z[a:b]
-        half = buf[: b - a]
+        half = res[: b - a]
         np.subtract(rec.zhi[a:b], rec.zlo[a:b], out=half)
         half *= 0.5
-        lo = np.subtract(dd, half, out=res[a:b])
+        lo = np.subtract(dd, half, out=lo_all[a:b])
         hi = np.add(dd, half, out=dd)
         changed += int(np.count_nonzero((lo != rec.zlo[a:b]) | (hi != rec.zhi[a:b])))
-    return res, d, changed
+    return lo_all, d, changed
 
 
 def smooth_surfaces(
@@ -551,15 +611,15 @@ def smooth_surfaces(
     cnt = np.ones(R, np.uint8)  # 1 + neighbours present (1-3): exact, and cast to float on division
     for *_, g in nb:
         cnt += g
-    d = _moving_box(res, nb, cnt, recursions)
-    del nb, cnt
+    d, spare = _moving_box(res, nb, cnt, recursions)
+    del nb, cnt, res
     # modified moving box: per tow, rescale the fluctuation so that its RMSD is conserved
     if torus is None:
         nt, lab = topology.n_tows, rec.sec_tow
     else:  # one group per torus tow: its records over the box are one period of it
         nt, lab = torus.n_tows, torus.tow
-    lo_new, hi_new, changed = _conserve_rmsd(rec, res, d, sys_z, np.asarray(lab, np.intp), nt)
-    del res, d
+    lo_new, hi_new, changed = _conserve_rmsd(rec, d, spare, sys_z, np.asarray(lab, np.intp), nt)
+    del d, spare
     # validity: the pre-smoothing stacking order must still hold at every point; where it does not,
     # re-correct: re-stack the offending runs contiguously in that order (lengths and centre of
     # mass of each run kept); restore the point only if that fails
@@ -575,7 +635,7 @@ def smooth_surfaces(
             k = int(kk)
             st = starts[sizes == k]
             ar = np.arange(k, dtype=st.dtype)[:, None]
-            step = max(1, _BLOCK // k)
+            step = max(1, _CHECK_BLOCK // k)
             for a in range(0, len(st), step):
                 I = order.take(st[a : a + step] + ar, mode="clip")  # (k, P): one column per point
                 nr, ns, dc = _recorrect(I, rec.zlo, rec.zhi, lo_new, hi_new)
