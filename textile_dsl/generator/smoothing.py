@@ -47,7 +47,9 @@ __all__ = ["smooth_surfaces", "fibre_neighbours", "restack_in_order", "CONTACT_T
 #: speed setting, no effect on the results)
 _BLOCK = 1 << 15
 #: records per block of the stacking checks (ours, likewise: larger blocks, fewer calls in the re-stacking)
-_CHECK_BLOCK = 1 << 17
+_CHECK_BLOCK = 1 << 16
+#: entries per chunk of the ranking of a point's records (ours: its tables stay in L2 cache)
+_SORT_BLOCK = 1 << 14
 #: largest k for which the records of a point are ranked by pairwise comparisons (ours; above
 #: it a general stable sort is used, with the same result)
 _RANK_K = 8
@@ -372,7 +374,8 @@ def _stable_sort_stack(I: np.ndarray, lo: np.ndarray, hi: np.ndarray):
     Returns the sorted copies: the same order as ``argsort(..., axis=0, kind="stable")``
     (records of equal key keep their order).  For small k each record's rank is counted from
     the k (k - 1) / 2 pairwise comparisons (a later record goes first only if strictly lower)
-    and the columns are scattered once, without a per-column sort.
+    and the columns are permuted by one scatter and takes, without a per-column sort; this runs
+    in chunks of :data:`_SORT_BLOCK` entries, whose tables stay in cache.
     """
     k, P = lo.shape
     zk = np.multiply(hi, 1e-6)
@@ -382,21 +385,30 @@ def _stable_sort_stack(I: np.ndarray, lo: np.ndarray, hi: np.ndarray):
         pos *= P
         pos += np.arange(P)
         return I.take(pos), lo.take(pos), hi.take(pos)
-    # rank of record a: a, plus the later records strictly below it, minus the earlier ones above
-    rank = np.empty((k, P), np.intp)
-    rank[:] = np.arange(k)[:, None]
-    for a in range(k - 1):
-        for b in range(a + 1, k):
-            lt = zk[b] < zk[a]
-            rank[a] += lt
-            rank[b] -= lt
-    del zk
-    rank *= P
-    rank += np.arange(P)  # flat position of each record in the sorted stack
-    src = np.empty(k * P, np.intp)  # the inverse: which record goes to each position
-    src[rank.reshape(-1)] = np.arange(k * P)
-    src = src.reshape(k, P)
-    return I.take(src), lo.take(src), hi.take(src)
+    out = [np.empty_like(I), np.empty_like(lo), np.empty_like(hi)]
+    step = max(1, _SORT_BLOCK // k)
+    flat = np.arange(k, dtype=np.intp)[:, None] * P  # flat index of row a, column 0
+    rank = np.empty((k, min(step, P)), np.int8)
+    for c0 in range(0, P, step):
+        c1 = min(c0 + step, P)
+        m = c1 - c0
+        z = zk[:, c0:c1]
+        # rank of record a: a, plus the later records strictly below it, minus the earlier ones above
+        rk = rank[:, :m]
+        rk[:] = np.arange(k, dtype=np.int8)[:, None]
+        for a in range(k - 1):
+            for b in range(a + 1, k):
+                lt = np.less(z[b], z[a]).view(np.int8)
+                rk[a] += lt
+                rk[b] -= lt
+        pos = rk.astype(np.intp)
+        pos *= m
+        pos += np.arange(m)  # position of each record in the sorted chunk
+        src = np.empty((k, m), np.intp)  # the inverse: which record (flat index) goes there
+        src.reshape(-1)[pos.reshape(-1)] = (flat + np.arange(c0, c1)).reshape(-1)
+        for X, Y in zip((I, lo, hi), out):
+            Y[:, c0:c1] = X.take(src)
+    return out
 
 
 def _recorrect(I, zlo, zhi, lo_new, hi_new):
