@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from textile_dsl._util import segment_ids, segment_offsets
+from textile_dsl._util import segment_offsets
 from textile_dsl.generator.discretize import Records
 from textile_dsl.generator.torus import Torus
 from textile_dsl.generator.zorder import group_points
@@ -194,16 +194,21 @@ def _aligned_neighbours(rec: Records, start, row, nrow_s, missing: int):
 
 
 def _torus_neighbours(rec: Records, topology, grid, which, torus: Torus, missing: int):
-    """:func:`fibre_neighbours` on the torus: looked up by (section class, column mod N)."""
-    rs_all = segment_ids(rec.sec_count)
+    """:func:`fibre_neighbours` on the torus: looked up by (section class, column mod N).
+
+    Per-record arrays are int32 except the sorted int64 keys (classes and columns fit int32;
+    the records do, below :data:`~.discretize.MAX_RECORDS`).
+    """
     ax = rec.sec_axis
-    col_all = np.where(ax[rs_all] == 0, rec.j, rec.i).astype(np.int64)
+    rs_all = np.repeat(np.arange(len(rec.sec_count), dtype=np.int32), rec.sec_count)
+    col_all = np.where(ax[rs_all] == 0, rec.j, rec.i).astype(np.int32)
     ncol = int(max(grid.nx, grid.ny))
-    cls = torus.cls
-    key = cls[rs_all] * ncol + col_all
+    key = torus.cls[rs_all] * ncol
+    key += col_all
     order = np.argsort(key, kind="stable")
     ks = key[order]
     del key
+    order = order.astype(np.int32)
     rs = rs_all if which is None else rs_all[which]
     c = col_all if which is None else col_all[which]
     del rs_all, col_all
@@ -213,33 +218,85 @@ def _torus_neighbours(rec: Records, topology, grid, which, torus: Torus, missing
     ncr = np.where(ax == 0, n[rec.sec_tow, 1], n[rec.sec_tow, 0])
     drift_s = -nm / ncr * dr / rec.sec_dc
     oblique = bool(np.any(drift_s != 0))
-    nc_s = np.where(ax == 0, grid.ny, grid.nx).astype(np.int64)
-
-    def find(target):
-        p = np.minimum(np.searchsorted(ks, target), max(len(ks) - 1, 0))
-        ok = ks[p] == target if len(ks) else np.zeros(len(target), bool)
-        return np.where(ok, order[p], missing).astype(np.int32), ok
-
+    nc_s = np.where(ax == 0, grid.ny, grid.nx).astype(np.int32)
+    find = _ClassColumns(ks, order, torus.n_classes, ncol, missing)
     out: list[tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray]] = []
     for k in (-1, 1):
-        base = torus.shifted(k)[rs] * ncol
+        T = torus.shifted(k).astype(np.int32)[rs]
         nc = nc_s[rs]
         if not oblique:
-            i0, ok = find(base + c % nc)
+            col = c % nc
+            del nc
+            i0, ok = find(T, col)
             out.append((i0, None, ok, None, ok))
             continue
         cf = c + k * drift_s[rs]
-        f0 = np.floor(cf).astype(np.int64)
+        f0 = np.floor(cf).astype(np.int32)
         fr = cf - f0
-        (i0, ok0), (i1, ok1) = find(base + f0 % nc), find(base + (f0 + 1) % nc)
+        del cf
+        (i0, ok0), (i1, ok1) = find(T, f0 % nc), find(T, (f0 + 1) % nc)
+        del f0, nc, T
         w0 = np.where(ok0, 1.0 - fr, 0.0)
         w1 = np.where(ok1, fr, 0.0)
+        del fr
         tot = w0 + w1
         good = tot > 1e-12
         w0 = np.where(good, w0 / np.where(good, tot, 1.0), 0.0)
         w1 = np.where(good, w1 / np.where(good, tot, 1.0), 0.0)
         out.append((i0, i1, w0, w1, good))
     return out
+
+
+class _ClassColumns:
+    """The first record (in ``order``) of each (class, column) key ``class * ncol + column``.
+
+    ``ks`` are the records' keys sorted stably (``order`` the permutation).  Called as
+    ``find(T, col)``: (record index, int32, ``missing`` where none; found).  It gives what
+    ``searchsorted(ks, T * ncol + col)`` gives: in a class whose sorted columns are consecutive
+    integers without repeats (a torus section's records, as a rule) the position is found by
+    arithmetic; in the other classes by the binary search itself.
+    """
+
+    def __init__(self, ks: np.ndarray, order: np.ndarray, n_classes: int, ncol: int, missing: int):
+        self.ks, self.order, self.ncol, self.missing = ks, order, ncol, missing
+        R = len(ks)
+        idx = np.int32 if R < 2**31 - 1 else np.int64
+        cl = np.arange(n_classes + 1, dtype=np.int64)
+        bounds = np.searchsorted(ks, cl * ncol)  # class T is ks[bounds[T]:bounds[T + 1]]
+        self.bounds = bounds.astype(idx)
+        self.n = np.diff(bounds).astype(idx)
+        dense = self.n == 0
+        if R:
+            first = ks[np.minimum(bounds[:-1], R - 1)] - cl[:-1] * ncol
+            last = ks[np.maximum(bounds[1:] - 1, 0)] - cl[:-1] * ncol
+            # consecutive columns: no repeat inside the class, and as many columns as entries
+            dense |= last - first == self.n - 1
+            rep = np.flatnonzero(ks[1:] == ks[:-1])  # a repeat (rare): its class is not dense
+            dense[np.searchsorted(bounds, rep, side="right") - 1] = False
+            self.first = first.astype(np.int32)
+        else:
+            self.first = np.zeros(n_classes, np.int32)
+        self.dense = dense
+
+    def __call__(self, T: np.ndarray, col: np.ndarray):
+        off = col - self.first[T]
+        ok = off >= 0
+        ok &= off < self.n[T]
+        p = self.bounds[T]
+        p += off
+        del off
+        out = self.order.take(p, mode="clip")
+        del p
+        out[~ok] = self.missing
+        sparse = np.flatnonzero(~self.dense[T])
+        if len(sparse):  # the binary search, for the classes with gaps or repeated columns
+            ks = self.ks
+            target = T[sparse].astype(np.int64) * self.ncol + col[sparse]
+            q = np.minimum(np.searchsorted(ks, target), len(ks) - 1)
+            found = ks[q] == target
+            ok[sparse] = found
+            out[sparse] = np.where(found, self.order[q], self.missing)
+        return out, ok
 
 
 def restack_in_order(lo: np.ndarray, hi: np.ndarray, joined: np.ndarray | None = None):
