@@ -239,3 +239,88 @@ def test_on_a_braid_with_bias_tows_smoothing_keeps_lengths_and_creates_no_interp
     np.testing.assert_allclose(cap["len_after"], cap["len"], atol=1e-12)
     assert cap["pre"].overlaps == 0 and cap["post"].overlaps == 0
     assert cap["post"].order_errors <= cap["pre"].order_errors
+
+
+def _restack_by_bincount(lo, hi, joined):
+    """The re-stacking as block sums over block ids (``bincount``, from 0.0, member by member):
+    the formulation :func:`restack_in_order` must reproduce bit for bit."""
+    lo, hi = lo.copy(), hi.copy()
+    P, k = lo.shape
+    sep = ~joined
+    ln, m1, mid = hi - lo, 0.5 * (hi * hi - lo * lo), 0.5 * (hi + lo)
+    cs = np.cumsum(ln, axis=1)
+    cs_ex = np.concatenate([np.zeros((P, 1)), cs[:, :-1]], axis=1)
+    pending = bool(joined.any())
+    for _ in range(k):
+        viol = hi[:, :-1] > lo[:, 1:] + Z_TOL
+        if not viol.any() and not pending:
+            break
+        pending = False
+        sep &= ~viol
+        gid = (
+            (np.arange(P) * k)[:, None] + np.concatenate([np.zeros((P, 1), int), np.cumsum(sep, 1)], 1)
+        ).ravel()
+        n = P * k
+        L, M1 = np.bincount(gid, ln.ravel(), n), np.bincount(gid, m1.ravel(), n)
+        cnt = np.bincount(gid, minlength=n)
+        mm = np.bincount(gid, mid.ravel(), n) / np.maximum(cnt, 1)
+        base = np.where(L > 0, M1 / np.where(L > 0, L, 1.0), mm) - 0.5 * L
+        off = np.full(n, np.inf)
+        np.minimum.at(off, gid, cs_ex.ravel())
+        multi = (cnt[gid] > 1).reshape(P, k)
+        lo = np.where(multi, (base[gid] + (cs_ex.ravel() - off[gid])).reshape(P, k), lo)
+        hi = np.where(multi, (base[gid] + (cs.ravel() - off[gid])).reshape(P, k), hi)
+    return lo, hi
+
+
+def test_restack_in_order_gives_the_bits_of_block_sums():
+    """Ties, zero lengths, signed zeros, joined pairs and blocks that merge again: the scans along
+    the stack add the same operands in the same order as sums over block ids."""
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        P, k = int(rng.integers(1, 40)), int(rng.integers(2, 9))
+        lo = np.cumsum(rng.choice([0.0, -0.0, 0.1, -0.05, 0.2, -0.3], size=(P, k)), axis=1)
+        hi = lo + rng.choice([0.0, -0.0, 0.05, 0.1, 0.3, 0.6], size=(P, k))
+        joined = rng.random((P, k - 1)) < 0.3
+        got = restack_in_order(lo, hi, joined)
+        want = _restack_by_bincount(lo, hi, joined)
+        assert got[0].tobytes() == want[0].tobytes() and got[1].tobytes() == want[1].tobytes()
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_fibre_neighbours_missing_index_changes_only_the_missing_neighbours(monkeypatch, periodic):
+    """On every bundled architecture (open and on the torus): the index given to a missing
+    neighbour is ``missing`` and nothing else changes; present neighbours are records of the same
+    tow direction on the next or previous row."""
+    import textile_dsl
+    from textile_dsl._util import bundled_names
+    from textile_dsl.generator import pipeline
+
+    cap = {}
+    orig = pipeline.smooth_surfaces
+
+    def spy(rec, sys_z, key, topology, grid, **kw):
+        cap["args"] = (rec, topology, grid, kw.get("torus"))
+        return orig(rec, sys_z, key, topology, grid, **kw)
+
+    monkeypatch.setattr(pipeline, "smooth_surfaces", spy)
+    for name in bundled_names():
+        pipeline.generate(textile_dsl.compile(textile_dsl.load(name), cells=(1, 1)), rng=4, periodic=periodic)
+        rec, topology, grid, torus = cap["args"]
+        R = len(rec.zlo)
+        a = fibre_neighbours(rec, topology, grid, torus=torus)
+        b = fibre_neighbours(rec, topology, grid, torus=torus, missing=R)
+        rs = np.repeat(np.arange(len(rec.sec_count)), rec.sec_count)
+        for (i0, i1, w0, w1, ok), (j0, j1, v0, v1, okb) in zip(a, b):
+            np.testing.assert_array_equal(ok, okb)
+            np.testing.assert_array_equal(w0, v0)
+            assert (w1 is None) == (v1 is None) and (w1 is None or np.array_equal(w1, v1))
+            for x, y, w in ((i0, j0, w0), (i1, j1, w1)):
+                if x is None:
+                    continue
+                has = np.asarray(w, float) != 0
+                np.testing.assert_array_equal(x[has], y[has])
+                assert np.all(y[x != y] == R) and np.all(x[x != y] == 0)
+                nb = rs[x[has]]
+                np.testing.assert_array_equal(rec.sec_axis[nb], rec.sec_axis[rs[has]])
+            assert ok.any(), name

@@ -329,8 +329,8 @@ def restack_in_order(lo: np.ndarray, hi: np.ndarray, joined: np.ndarray | None =
     P, k = lo.shape
     if k < 2 or P == 0:
         return lo.copy(), hi.copy()
-    jt = None if joined is None else np.ascontiguousarray(np.asarray(joined, bool).T)
-    lo_t, hi_t = _restack_t(np.ascontiguousarray(lo.T), np.ascontiguousarray(hi.T), jt)
+    jt = None if joined is None else np.asarray(joined, bool).T.copy()
+    lo_t, hi_t = _restack_t(lo.T.copy(), hi.T.copy(), jt)  # copies: _restack_t works in place
     return np.ascontiguousarray(lo_t.T), np.ascontiguousarray(hi_t.T)
 
 
