@@ -28,7 +28,10 @@ created, and a zero-length record stays on its side of every other tow.
 
 Notes
 -----
-O(records * recursions) gathers, vectorised.
+O(records * recursions) gathers, vectorised, in cache-sized blocks; two full-length float
+buffers (which end as the new intervals) plus int32 neighbour tables.  The per-tow sums and
+the re-stacking add the same operands in the same order as sums over group ids
+(``bincount``), so the output has the same bits as that formulation.
 """
 
 from __future__ import annotations
