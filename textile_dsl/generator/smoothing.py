@@ -389,40 +389,45 @@ def _restack_t(lo: np.ndarray, hi: np.ndarray, joined: np.ndarray | None):
 def _restack_round(lo, hi, q, cs, cs_ex, sep):
     """One round of :func:`_restack_t` on (k, P) arrays, in place: re-stack the blocks of ``sep``.
 
-    A block is a run of positions not separated by ``sep``; its sums (length, first moment,
-    mid-points), size and least offset are forward scans along the k positions, restarted at
-    every separation, then carried back over the block.  The scans add in the same order as a
-    ``bincount`` over the block ids (from 0.0, member by member, bottom to top), so the result
-    has the same bits.
+    A block is a run of positions not separated by ``sep``.  Forward scans along the k
+    positions, restarted at every separation, give at each block's last member its sums
+    (length, first moment, mid-points: ``q``), size and least offset ``cs_ex``; the block's
+    base is computed there and carried back over the block.  The sums add in the same order
+    as a ``bincount`` over the block ids (from 0.0, member by member, bottom to top), and the
+    base uses the same operations, so the result has the same bits.
     """
     k, P = lo.shape
-    tot = np.empty((k, 3, P))
-    n = np.empty((k, P), np.int64)
+    tot = np.empty((3, P))
+    n = np.empty((k, P), np.dtype(np.int16) if k < 2**15 else np.dtype(np.int64))
     off = np.empty((k, P))
-    # forward: running sums, counts and minimum of cs_ex within each block
-    tot[0] = 0.0
-    tot[0] += q[0]
+    base = np.empty((k, P))
+
+    def block_base(a):  # base of the block ending at position a, from its totals
+        L, M1, Sm = tot
+        mm = Sm / n[a]
+        centre = np.where(L > 0, M1 / np.where(L > 0, L, 1.0), mm)
+        np.subtract(centre, 0.5 * L, out=base[a])
+
+    tot[:] = 0.0
+    tot += q[0]
     n[0] = 1
     off[0] = cs_ex[0]
     for a in range(1, k):
         s = sep[a - 1]
-        np.copyto(tot[a], tot[a - 1])
-        np.copyto(tot[a], 0.0, where=s)  # a block starts from 0.0, as bincount's sums do
-        tot[a] += q[a]
+        block_base(a - 1)  # (used only where a block ends at a - 1)
+        np.copyto(tot, 0.0, where=s)  # a block starts from 0.0, as bincount's sums do
+        tot += q[a]
         np.add(n[a - 1], 1, out=n[a])
         n[a][s] = 1
         np.minimum(off[a - 1], cs_ex[a], out=off[a])
         np.copyto(off[a], cs_ex[a], where=s)
-    # backward: each member takes its block's totals (those of the block's last member)
+    block_base(k - 1)
+    # backward: each member takes its block's values (those of the block's last member)
     for a in range(k - 2, -1, -1):
         s = ~sep[a]
-        np.copyto(tot[a], tot[a + 1], where=s)
+        np.copyto(base[a], base[a + 1], where=s)
         np.copyto(n[a], n[a + 1], where=s)
         np.copyto(off[a], off[a + 1], where=s)
-    L, M1, Sm = tot[:, 0], tot[:, 1], tot[:, 2]
-    mm = Sm / n
-    centre = np.where(L > 0, M1 / np.where(L > 0, L, 1.0), mm)
-    base = centre - 0.5 * L
     multi = n > 1
     np.copyto(lo, base + (cs_ex - off), where=multi)
     np.copyto(hi, base + (cs - off), where=multi)
