@@ -137,26 +137,32 @@ def fibre_neighbours(
             i0[~inside] = missing
             out.append((i0, None, inside, None, inside))
             continue
-        cf = c + k * drift_s[rs]
-        f0 = np.floor(cf).astype(np.int32)
-        fr = cf - f0
-        del cf
-        idx = []
+        fr = c + k * drift_s[rs]  # the neighbour's fractional column, then its fraction
+        f0 = np.floor(fr).astype(np.int32)
+        fr -= f0
         c0r, c1r, offr = c0[rs], c1[rs], off[rs]
+        # the two bracketing records (missing outside the neighbour section's columns) and weights
+        idx, has = [], []
         for cc in (f0, f0 + 1):
-            inside = (cc >= c0r) & (cc < c1r)
-            idx.append(np.where(inside, offr + cc, -1))
+            inside = cc >= c0r
+            inside &= cc < c1r
+            cc += offr
+            cc[~inside] = missing
+            idx.append(cc)
+            has.append(inside)
         del c0r, c1r, offr, f0
-        w0 = np.where(idx[0] >= 0, 1.0 - fr, 0.0)
-        w1 = np.where(idx[1] >= 0, fr, 0.0)
-        tot = w0 + w1
+        w0 = np.where(has[0], 1.0 - fr, 0.0)
+        w1 = np.where(has[1], fr, 0.0)
+        del fr, has
         # renormalise when only one of the two interpolation points exists
-        good = tot > 1e-12
-        w0 = np.where(good, w0 / np.where(good, tot, 1.0), 0.0)
-        w1 = np.where(good, w1 / np.where(good, tot, 1.0), 0.0)
-        out.append(
-            (np.where(idx[0] >= 0, idx[0], missing), np.where(idx[1] >= 0, idx[1], missing), w0, w1, good)
-        )
+        den = w0 + w1
+        good = den > 1e-12
+        den[~good] = 1.0
+        for w in (w0, w1):
+            w /= den
+            w[~good] = 0.0
+        del den
+        out.append((idx[0], idx[1], w0, w1, good))
     return out
 
 
