@@ -160,6 +160,31 @@ def _chunk(topology, grid, spacing, procedure, keep_trial, periodic, items):
     ]
 
 
+#: glibc ``mallopt`` settings of a worker process (ours, measured on the unit-cell ensemble, issue 13):
+#: arrays below 16 MB come from the heap, not from a fresh ``mmap``, and up to 64 MB of freed heap
+#: stay mapped, so a specimen's temporaries reuse the previous specimen's pages instead of
+#: faulting in new zero pages (about 2000 page faults, 4-5 ms of system time, per unit cell)
+_M_MMAP_THRESHOLD = (-3, 16 << 20)
+_M_TRIM_THRESHOLD = (-1, 64 << 20)
+
+
+def _worker_init() -> None:
+    """Initializer of a local worker process: keep freed memory for reuse (glibc only).
+
+    Only the allocator's reuse of memory changes, never a result; where the C library has no
+    ``mallopt`` (not glibc) this does nothing.
+    """
+    import ctypes
+
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        return
+    mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
+    for param, value in (_M_MMAP_THRESHOLD, _M_TRIM_THRESHOLD):
+        mallopt(param, value)
+
+
 def _executor(workers, scheduler, timeout=10.0):
     if scheduler is not None:
         try:
@@ -181,7 +206,7 @@ def _executor(workers, scheduler, timeout=10.0):
         return client.get_executor(pure=False), client, "dask", nworkers
     if workers == 1:
         return None, None, "serial", 1
-    return cf.ProcessPoolExecutor(max_workers=workers), None, "processes", workers
+    return cf.ProcessPoolExecutor(max_workers=workers, initializer=_worker_init), None, "processes", workers
 
 
 def ensemble_counts(n: int, workers: int | None) -> tuple[int, int]:
