@@ -7,6 +7,7 @@ import zipfile
 import numpy as np
 import pytest
 
+from textile_dsl._util import bundled_names
 from textile_dsl.cli import main
 from textile_dsl.errors import OptionError
 from textile_dsl.formats.npz import load_arrays, save_specimen, specimen_arrays
@@ -45,6 +46,25 @@ def test_each_choice_gives_the_same_arrays_to_plain_numpy_load(unit_cell, tmp_pa
         assert sorted(got.files) == sorted(want)
         for k, v in want.items():
             assert got[k].dtype == np.asarray(v).dtype and np.array_equal(got[k], v), k
+
+
+@pytest.mark.parametrize("name", bundled_names())
+def test_the_stored_file_is_numpy_savez_byte_for_byte(name, tmp_path):
+    """The stored writer hands numpy's zip entries the arrays' own memory: the same bytes as
+    ``numpy.savez`` of the same arrays, trial tows and periodic flag included."""
+    import io
+
+    from textile_dsl.api import load
+    from textile_dsl.generator import generate
+    from textile_dsl.topology.compiler import compile_topology
+
+    topo = compile_topology(load(name))
+    for kw in ({}, {"keep_trial": True, "periodic": True}):
+        spec = generate(topo, rng=5, grid=(40, 30), **kw)
+        ref = io.BytesIO()
+        np.savez(ref, **specimen_arrays(spec))
+        save_specimen(tmp_path / "s.npz", spec)
+        assert (tmp_path / "s.npz").read_bytes() == ref.getvalue()
 
 
 def test_the_default_is_stored_and_deflate_is_smaller(unit_cell, tmp_path):

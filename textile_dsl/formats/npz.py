@@ -74,12 +74,43 @@ def _compression(compress: str | bool) -> str:
     return compress
 
 
+def _write_stored(fh, arrays: dict[str, np.ndarray]) -> None:
+    """``numpy.savez(fh, **arrays)``, byte for byte, with each array's data written from its memory.
+
+    ``numpy.savez`` copies every array through ``tobytes`` in 16 MB pieces before the zip entry
+    computes its CRC and writes it; here the same zip entries (zip64 forced, numpy's fixed
+    timestamps, version 1.0 ``.npy`` headers) get the array's own buffer, which the zip module
+    checksums and writes without a copy.  Arrays that numpy would not write as one C-ordered
+    block (strings, objects, Fortran order, a header too long for version 1.0) go through
+    ``numpy.lib.format.write_array`` itself.
+    """
+    import zipfile
+
+    from numpy.lib import format as npformat
+
+    with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for key, value in arrays.items():
+            val = np.asanyarray(value)
+            with zf.open(key + ".npy", "w", force_zip64=True) as fid:
+                if val.dtype.kind in "biuf" and val.flags.c_contiguous and val.size:
+                    try:
+                        npformat.write_array_header_1_0(fid, npformat.header_data_from_array_1_0(val))
+                    except ValueError:  # pragma: no cover - a header beyond version 1.0 (nothing written)
+                        npformat.write_array(fid, val)
+                        continue
+                    fid.write(val.reshape(-1).data.cast("B"))
+                else:
+                    npformat.write_array(fid, val)
+
+
 def _save(path: str | os.PathLike, arrays: dict[str, np.ndarray], *, compress: str) -> None:
-    save = np.savez_compressed if compress == "deflate" else np.savez
     with atomic_path(path, suffix=".npz") as tmp:
         with open(tmp, "wb") as fh:
-            kw: dict[str, Any] = arrays  # numpy's stub types the keywords as allow_pickle's bool
-            save(fh, **kw)
+            if compress == "deflate":
+                kw: dict[str, Any] = arrays  # numpy's stub types the keywords as allow_pickle's bool
+                np.savez_compressed(fh, **kw)
+            else:
+                _write_stored(fh, arrays)
 
 
 def save_topology(path: str | os.PathLike, topo: Topology) -> None:

@@ -43,12 +43,12 @@ class Occupancy:
 
     def arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
         """The ``occ_*`` arrays of ``specimen.npz`` (``prefix`` ``"trial_"`` for the trial tows)."""
-        return {
-            f"{prefix}occ_tow": self.tow.astype(np.int32),
-            f"{prefix}occ_i": self.i.astype(np.int32),
-            f"{prefix}occ_j": self.j.astype(np.int32),
-            f"{prefix}occ_zlo": self.zlo.astype(np.float64),
-            f"{prefix}occ_zhi": self.zhi.astype(np.float64),
+        return {  # the columns themselves where they have the file's dtype already (no copy)
+            f"{prefix}occ_tow": np.asarray(self.tow, dtype=np.int32),
+            f"{prefix}occ_i": np.asarray(self.i, dtype=np.int32),
+            f"{prefix}occ_j": np.asarray(self.j, dtype=np.int32),
+            f"{prefix}occ_zlo": np.asarray(self.zlo, dtype=np.float64),
+            f"{prefix}occ_zhi": np.asarray(self.zhi, dtype=np.float64),
         }
 
 
