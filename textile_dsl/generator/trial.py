@@ -223,6 +223,76 @@ def _periodic_deviations(topology, loops: Loops, seed_seq, procedure: str) -> li
     return out
 
 
+@dataclass(frozen=True)
+class _Plan:
+    """What :func:`trial_sections` computes from the topology and the grid alone, for every seed.
+
+    Per tow ``m`` (``tows[m]``): its genus, number of marching rows ``L``, the five sigmas and
+    the chains' lag-one correlations ``exp(-step / zeta)``; and the concatenated (tow, row)
+    arrays of the sections: tow, row, axis, along-tow coordinate, nominal cross position,
+    obliquity, systematic values (5, S) and the lower bound of the area.
+    """
+
+    tows: tuple
+    tow: np.ndarray
+    row: np.ndarray
+    axis: np.ndarray
+    s: np.ndarray
+    nominal: np.ndarray
+    nperp: np.ndarray
+    sysv: np.ndarray
+    amin: np.ndarray
+
+
+#: the plan of the last (topology, grid) seen: (weak reference to the topology, grid key, plan).
+#: Ensembles generate many specimens of one topology; the systematic profiles, chain parameters
+#: and section tables are the same for all of them (issue 13).
+_LAST_PLAN: list = []
+
+
+def _plan(topology, grid: Grid) -> _Plan:
+    """The seed-independent part of :func:`trial_sections` (cached for the last topology and grid)."""
+    key = (grid.nx, grid.ny, float(grid.lx), float(grid.ly))
+    if _LAST_PLAN:
+        ref, k, plan = _LAST_PLAN[0]
+        if k == key and ref() is topology:
+            return plan
+    tows = []
+    parts = []
+    for m in range(topology.n_tows):
+        g = topology.genus_of(m)
+        ax, rows, s, nominal, nperp, step = tow_geometry(topology, grid, m)
+        sig = np.array([g.sigma(v) for v in VARIABLES])
+        zeta = np.array([g.zeta(v) for v in VARIABLES])
+        rho = np.exp(-step / zeta)
+        sl = s - float(topology.tow_phase[m])
+        sysv = np.stack([g.profile(v)(sl) for v in VARIABLES])
+        tows.append((g, len(rows), sig, rho))
+        parts.append((m, ax, rows, s, nominal, nperp, sysv, g))
+    plan = _Plan(
+        tows=tuple(tows),
+        tow=np.concatenate([np.full(len(p[2]), p[0], np.int32) for p in parts]),
+        row=np.concatenate([p[2] for p in parts]).astype(np.int32),
+        axis=np.concatenate([np.full(len(p[2]), p[1], np.int8) for p in parts]),
+        s=np.concatenate([p[3] for p in parts]),
+        nominal=np.concatenate([p[4] for p in parts]),
+        nperp=np.concatenate([np.full(len(p[2]), p[5]) for p in parts]),
+        sysv=np.concatenate([p[6] for p in parts], axis=1),
+        amin=np.concatenate(
+            [np.full(len(p[2]), MIN_AREA_FRACTION * p[7].profile("area").mean()) for p in parts]
+        ),
+    )
+    for a in (plan.tow, plan.row, plan.axis, plan.s, plan.nominal, plan.nperp, plan.sysv, plan.amin):
+        a.flags.writeable = False  # shared by the specimens: each gets copies where it may write
+    try:
+        import weakref
+
+        _LAST_PLAN[:] = [(weakref.ref(topology), key, plan)]
+    except TypeError:  # pragma: no cover - an object without weak references: no cache
+        pass
+    return plan
+
+
 def trial_sections(
     topology,
     grid: Grid,
@@ -243,57 +313,50 @@ def trial_sections(
 
     Notes
     -----
-    O(N_t * rows * n_states) time; one Python iteration per tow (not per grid point).
+    O(N_t * rows * n_states) time; one Python iteration per tow (not per grid point).  The
+    seed-independent part (profiles, chain parameters, section tables) is computed once for
+    the last topology and grid (:func:`_plan`), so an ensemble's specimens share it.
     """
     nt = topology.n_tows
-    parts = []
     info: dict = {"clipped_area": 0, "clipped_aspect": 0}
     arch = topology.architecture
+    plan = _plan(topology, grid)
     loops = periodic_loops(topology, grid) if periodic else None
     if loops is not None:
-        periodic_dev = _periodic_deviations(topology, loops, seed_seq, procedure)
+        devs = _periodic_deviations(topology, loops, seed_seq, procedure)
     else:
         children = seed_seq.spawn(nt)
-    for m in range(nt):
-        g = topology.genus_of(m)
-        ax, rows, s, nominal, nperp, step = tow_geometry(topology, grid, m)
-        L = len(rows)
-        if loops is not None:
-            dev = periodic_dev[m]
-        else:
+        devs = []
+        for m, (_, L, sig, rho) in enumerate(plan.tows):
             rng = as_rng(children[m])
             u = rng.random((len(VARIABLES), n_states - 1, L), dtype=np.float32)
-            sig = np.array([g.sigma(v) for v in VARIABLES])
-            zeta = np.array([g.zeta(v) for v in VARIABLES])
-            rho = np.exp(-step / zeta)
             dev = markov.sample_rouwenhorst(u, rho, sig)
             if procedure == "smoothed":
                 dev = markov.modified_moving_box(dev, half=1, recursions=4, axis=-1)
-        sl = s - float(topology.tow_phase[m])
-        sysv = np.stack([g.profile(v)(sl) for v in VARIABLES])
-        parts.append((m, ax, rows, s, nominal, nperp, sysv, dev, g))
-    tow = np.concatenate([np.full(len(p[2]), p[0], np.int32) for p in parts])
-    row = np.concatenate([p[2] for p in parts]).astype(np.int32)
-    axis = np.concatenate([np.full(len(p[2]), p[1], np.int8) for p in parts])
-    s = np.concatenate([p[3] for p in parts])
-    nominal = np.concatenate([p[4] for p in parts])
-    nperp = np.concatenate([np.full(len(p[2]), p[5]) for p in parts])
-    sysv = np.concatenate([p[6] for p in parts], axis=1)
-    dev = np.concatenate([p[7] for p in parts], axis=1)
-    sec = Sections(tow=tow, row=row, axis=axis, s=s, centre=nominal, nperp=nperp, values=sysv, deviation=dev)
+            devs.append(dev)
+    dev = np.concatenate(devs, axis=1)
+    nominal = plan.nominal.copy()
+    sec = Sections(
+        tow=plan.tow.copy(),
+        row=plan.row.copy(),
+        axis=plan.axis.copy(),
+        s=plan.s.copy(),
+        centre=nominal,
+        nperp=plan.nperp.copy(),
+        values=plan.sysv.copy(),
+        deviation=dev,
+    )
     if procedure == "cross-correlated" and arch.correlations:
         info.update(cross_correlate(topology, grid, sec, seed_seq, loops=loops))
     values = sec.values + sec.deviation
     # physical bounds: area and aspect stay positive
-    amin = np.concatenate(
-        [np.full(len(p[2]), MIN_AREA_FRACTION * p[8].profile("area").mean()) for p in parts]
-    )
+    amin = plan.amin
     info["clipped_area"] = int(np.count_nonzero(values[2] < amin))
     info["clipped_aspect"] = int(np.count_nonzero(values[3] < MIN_ASPECT))
     values[2] = np.maximum(values[2], amin)
     values[3] = np.maximum(values[3], MIN_ASPECT)
     sec.values = values
-    sec.centre = nominal + values[0] / nperp
+    sec.centre = nominal + values[0] / plan.nperp
     if loops is not None:
         _exact_translates(topology, sec, loops, nominal)
     return sec, info
