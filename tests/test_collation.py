@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from textile_dsl.language.model import VARIABLES, Architecture, Genus, Profile
-from textile_dsl.stats.collation import collate, fit_zeta, lag_sums, periodic_interp
+from textile_dsl.stats.collation import collate, fit_zeta, fit_zetas, lag_sums, periodic_interp
 from textile_dsl.stats.sections import SectionStats
 from textile_dsl.topology.topology import Topology
 
@@ -98,6 +98,26 @@ def test_fit_zeta_exact_on_exponential():
     # white noise: R(1) <= 0 -> undefined; a single usable lag -> undefined
     assert fit_zeta(np.array([10.0, -1.0, 0.5]), np.full(3, 100.0), ds)["status"] == "undefined"
     assert np.isnan(fit_zeta(np.array([10.0, 5.0]), np.array([100.0, 5.0]), ds)["zeta"])
+
+
+@pytest.mark.parametrize("min_pairs", [1, 10, 20])
+def test_fit_zetas_is_fit_zeta_row_by_row_bit_for_bit(min_pairs):
+    """Random lag sums with every branch of the fit: no usable lag, S[0] <= 0 or NaN, pair
+    counts that stop early, correlations never below 1/e, negative and zero lags."""
+    rng = np.random.default_rng(min_pairs)
+    for trial in range(200):
+        width, n = int(rng.integers(1, 50)), int(rng.integers(1, 20))
+        N = np.rint(rng.uniform(0, 120, (n, width)))
+        N[:, 1:] = np.minimum.accumulate(N, axis=1)[:, 1:] * (rng.random((n, width - 1)) > 0.03)
+        S = rng.normal(0, 1, (n, width)) + np.exp(-np.arange(width) / rng.uniform(0.3, 30)) * N * 3
+        S[rng.random((n, width)) < 0.05] *= -1
+        if trial % 5 == 0:
+            S[0, 0] = 0.0
+        if trial % 7 == 0:
+            S[-1, 0] = np.nan
+        got = fit_zetas(S, N, 0.1, min_pairs)
+        want = np.array([fit_zeta(S[k], N[k], 0.1, min_pairs)["zeta"] for k in range(n)])
+        assert got.view(np.int64).tolist() == want.view(np.int64).tolist()
 
 
 def test_lag_sums_match_direct_loop():

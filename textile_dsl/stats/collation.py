@@ -59,6 +59,7 @@ __all__ = [
     "Collation",
     "collate",
     "fit_zeta",
+    "fit_zetas",
     "lag_sums",
     "periodic_interp",
     "curve_tolerances",
@@ -209,6 +210,56 @@ def fit_zeta(S: np.ndarray, N: np.ndarray, ds: float, min_pairs: int = 20) -> di
     denom = float(np.sum(dk * lr))
     zeta = float(-np.sum(dk * dk) / denom) if denom < 0 else float("inf")
     return {"zeta": zeta, "status": status, "lags_used": int(k1), "R": R, "d": d}
+
+
+def fit_zetas(S: np.ndarray, N: np.ndarray, ds: float, min_pairs: int = 20) -> np.ndarray:
+    """Correlation lengths of many lag-sum rows: ``fit_zeta(S[r], N[r], ds, min_pairs)["zeta"]``.
+
+    Parameters
+    ----------
+    S, N : ndarray, (rows, K + 1)
+        Lagged product sums and pair counts, one row per fit.
+    ds : float
+        Along-tow distance of one lag (mm).
+    min_pairs : int
+
+    Returns
+    -------
+    ndarray, (rows,)
+        The same numbers, bit for bit, as :func:`fit_zeta` row by row (NaN undefined, inf for
+        no decay).
+
+    Notes
+    -----
+    The element-wise steps run on all rows at once and one Python step per row forms its two
+    sums; the ensemble collation fits one length per specimen and per jackknife group, thousands
+    of short fits (issue 13).
+    """
+    S = np.asarray(S, dtype=float)
+    N = np.asarray(N, dtype=float)
+    n, width = S.shape
+    out = np.full(n, np.nan)
+    if width == 0:
+        return out
+    usable = N >= max(min_pairs, 1)
+    ok = usable[:, 0] & ~(S[:, 0] <= 0)
+    stop = np.where(usable.all(axis=1), width, np.argmin(usable, axis=1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        R = S / N / (S[:, 0] / N[:, 0])[:, None]
+    lag = np.arange(width)
+    below = (R < E_INV) & (lag >= 1) & (lag < stop[:, None])
+    k1 = np.where(below.any(axis=1), np.argmax(below, axis=1), stop - 1)
+    for r in np.flatnonzero(ok).tolist():
+        k = int(k1[r]) + 1
+        Rk = R[r, 1:k]
+        pos = Rk > 0
+        ks, Rk = lag[1:k][pos], Rk[pos]
+        if ks.size == 0:
+            continue
+        dk = ks * ds
+        denom = float((dk * np.log(Rk)).sum())  # ndarray.sum: np.sum's reduction, less overhead
+        out[r] = float(-(dk * dk).sum() / denom) if denom < 0 else float("inf")
+    return out
 
 
 def tow_thickness(genus) -> float:
@@ -511,9 +562,7 @@ def collate(
             gc.zeta[v] = fz["zeta"]
             gc.zeta_status[v] = fz["status"]
             gc.autocorrelation[v] = {"d": fz["d"], "R": fz["R"], "lags_used": fz["lags_used"]}
-            gc.specimen_zeta[v] = np.array(
-                [fit_zeta(Ssp[k], Nsp[k], ds, min_pairs_specimen)["zeta"] for k in range(n_spec)]
-            )
+            gc.specimen_zeta[v] = fit_zetas(Ssp, Nsp, ds, min_pairs_specimen)
             # jackknife over groups of specimens
             if ng >= 2:
                 Sg = np.zeros((ng, K + 1))
@@ -523,9 +572,7 @@ def collate(
                 ssg = np.bincount(gs, weights=ss, minlength=ng)
                 nng = np.bincount(gs, weights=nn, minlength=ng)
                 sig_j = np.sqrt((ssg.sum() - ssg) / (nng.sum() - nng))
-                zet_j = np.array(
-                    [fit_zeta(Sg.sum(0) - Sg[k], Ng.sum(0) - Ng[k], ds, min_pairs)["zeta"] for k in range(ng)]
-                )
+                zet_j = fit_zetas(Sg.sum(0) - Sg, Ng.sum(0) - Ng, ds, min_pairs)
                 gc.sigma_se[v] = _jack_se(sig_j)
                 gc.zeta_se[v] = _jack_se(zet_j)
             else:
