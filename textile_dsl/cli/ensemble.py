@@ -140,6 +140,7 @@ def register(subparsers: argparse._SubParsersAction[Any]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from textile_dsl.api import load
+    from textile_dsl.cli.generate import tune_allocator
     from textile_dsl.generator import PROCEDURES
     from textile_dsl.plots.ensemble import report_figures
     from textile_dsl.stats.ensemble import run_ensemble
@@ -149,6 +150,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.n < 1:
         raise OptionError(f"-n must be at least 1, not {args.n}")
+    tune_allocator()  # this process generates (one worker) and collates; the workers tune their own
     ek = executor_kwargs(args)
     arch = load(resolve_architecture(args.file))
     topo = compile_topology(arch, **specimen_size_from_args(args))

@@ -113,9 +113,27 @@ class EnsembleResult:
         return collate(st, self.topology, **kwargs)
 
 
-def _one(topology, grid, spacing, procedure, k, ss, keep_trial, save_path, periodic=False, shared=None):
-    """Generate and measure specimen ``k``; ``shared`` (a dict) keeps the nominal section table
-    (:func:`~textile_dsl.stats.sections.nominal_sections`) for the task's next specimens."""
+#: the nominal section table of the last (topology, grid) measured in this process: (weak
+#: reference to the topology, table); the specimens of an ensemble share it, in a worker's tasks
+#: and in the calling process alike
+_LAST_NOMINAL: list = []
+
+
+def _nominal_table(topology, spec):
+    """:func:`~textile_dsl.stats.sections.nominal_sections` of ``spec``, kept for the next specimen."""
+    import weakref
+
+    if _LAST_NOMINAL:
+        ref, nominal = _LAST_NOMINAL[0]
+        if ref() is topology and nominal.matches(spec.x, spec.y, spec.spacing):
+            return nominal
+    nominal = nominal_sections(topology, spec.x, spec.y, spec.spacing)
+    _LAST_NOMINAL[:] = [(weakref.ref(topology), nominal)]
+    return nominal
+
+
+def _one(topology, grid, spacing, procedure, k, ss, keep_trial, save_path, periodic=False):
+    """Generate and measure specimen ``k``."""
     from textile_dsl.generator import generate
 
     try:
@@ -130,10 +148,7 @@ def _one(topology, grid, spacing, procedure, k, ss, keep_trial, save_path, perio
         )
     except TextileError as exc:
         raise GeneratorError(f"specimen {k}: {exc}") from None
-    shared = {} if shared is None else shared
-    nominal = shared.get("nominal")
-    if nominal is None or not nominal.matches(spec.x, spec.y, spec.spacing):
-        nominal = shared["nominal"] = nominal_sections(topology, spec.x, spec.y, spec.spacing)
+    nominal = _nominal_table(topology, spec)
     st = section_statistics(spec, specimen_index=k, nominal=nominal)
     tr = (
         section_statistics(spec, which="trial", specimen_index=k, nominal=nominal)
@@ -152,12 +167,8 @@ def _one(topology, grid, spacing, procedure, k, ss, keep_trial, save_path, perio
 
 
 def _chunk(topology, grid, spacing, procedure, keep_trial, periodic, items):
-    """Worker task: generate and measure the specimens ``items = [(k, seedseq, save_path), ...]``
-    (they share one nominal section table)."""
-    shared: dict = {}
-    return [
-        _one(topology, grid, spacing, procedure, k, ss, keep_trial, p, periodic, shared) for k, ss, p in items
-    ]
+    """Worker task: generate and measure the specimens ``items = [(k, seedseq, save_path), ...]``."""
+    return [_one(topology, grid, spacing, procedure, k, ss, keep_trial, p, periodic) for k, ss, p in items]
 
 
 #: glibc ``mallopt`` settings of a worker process (ours, measured on the unit-cell ensemble, issue 13):
@@ -171,7 +182,9 @@ _M_TRIM_THRESHOLD = (-1, 64 << 20)
 def _worker_init() -> None:
     """Initializer of a local worker process: keep freed memory for reuse (glibc only).
 
-    Only the allocator's reuse of memory changes, never a result; where the C library has no
+    What the commands' ``tune_allocator`` does for the command's own process, here for the
+    worker processes :func:`run_tasks` starts (never for the caller's process).  Only the
+    allocator's reuse of memory changes, never a result; where the C library has no
     ``mallopt`` (not glibc) this does nothing.
     """
     import ctypes
