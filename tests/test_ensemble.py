@@ -9,7 +9,7 @@ import textile_dsl
 from textile_dsl.api import load
 from textile_dsl.errors import OptionError
 from textile_dsl.formats.npz import load_specimen
-from textile_dsl.stats.ensemble import run_ensemble, specimen_rng, specimen_seeds
+from textile_dsl.stats.ensemble import run_ensemble, specimen_rng, specimen_seeds, task_sizes
 from textile_dsl.stats.sections import section_statistics
 
 N = 6
@@ -58,6 +58,24 @@ def test_processes_match_serial(topo, serial, tmp_path):
     assert not np.allclose(
         serial.stats.z[serial.stats.specimen == 0], serial.stats.z[serial.stats.specimen == 1]
     )
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 40, 200, 1001])
+@pytest.mark.parametrize("workers", [1, 2, 3, 8])
+def test_task_sizes_cover_the_items_large_tasks_first(n, workers):
+    sizes = task_sizes(n, workers)
+    assert sum(sizes) == n and min(sizes) >= 1
+    assert sizes == sorted(sizes, reverse=True)  # the small tasks come last
+    assert sizes[-1] <= 2 and sizes[0] <= -(-n // (2 * workers)) + 1  # no task holds a worker's share
+    fixed = task_sizes(n, workers, chunk=3)
+    assert sum(fixed) == n and all(s == 3 for s in fixed[:-1])
+
+
+def test_default_tasks_match_serial(topo, serial):
+    """The default (guided) tasks, each worker unpickling the topology once: serial's statistics."""
+    par = run_ensemble(topo, N, seed=11, workers=2)
+    assert same(serial.stats, par.stats) and same(serial.trial_stats, par.trial_stats)
+    assert [i["records"] for i in par.info] == [i["records"] for i in serial.info]
 
 
 def test_dask_local_cluster_matches_serial(topo, serial):

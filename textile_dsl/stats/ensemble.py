@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
+import pickle
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -51,6 +52,7 @@ __all__ = [
     "run_ensemble",
     "ensemble_counts",
     "run_tasks",
+    "task_sizes",
     "specimen_seeds",
     "specimen_rng",
     "PROCEDURES",
@@ -167,8 +169,48 @@ def _one(topology, grid, spacing, procedure, k, ss, keep_trial, save_path, perio
 
 
 def _chunk(topology, grid, spacing, procedure, keep_trial, periodic, items):
-    """Worker task: generate and measure the specimens ``items = [(k, seedseq, save_path), ...]``."""
+    """Worker task: generate and measure the specimens ``items = [(k, seedseq, save_path), ...]``.
+
+    ``topology`` is a :class:`_PerProcess` in the calling process, the topology itself in a worker.
+    """
+    if isinstance(topology, _PerProcess):
+        topology = topology.value
     return [_one(topology, grid, spacing, procedure, k, ss, keep_trial, p, periodic) for k, ss, p in items]
+
+
+class _PerProcess:
+    """A task argument that each worker process unpickles once per run, not once per task.
+
+    Every task of a run carries the same pickled bytes and token; a worker keeps the object of
+    the last token it saw, so the run's tasks share one topology object, and with it the
+    per-topology tables (trial sections' plan, nominal sections) computed for its first
+    specimen.  Only where the work happens changes, never a result.
+    """
+
+    __slots__ = ("value", "token", "_payload")
+
+    def __init__(self, value):
+        self.value = value
+        self.token = os.urandom(8).hex()
+        self._payload: bytes | None = None
+
+    def __reduce__(self):
+        if self._payload is None:
+            self._payload = pickle.dumps(self.value, protocol=pickle.HIGHEST_PROTOCOL)
+        return (_per_process_value, (self.token, self._payload))
+
+
+#: the object of the last :class:`_PerProcess` token this process unpickled
+_PER_PROCESS: dict = {}
+
+
+def _per_process_value(token: str, payload: bytes):
+    value = _PER_PROCESS.get(token)
+    if value is None:
+        value = pickle.loads(payload)
+        _PER_PROCESS.clear()
+        _PER_PROCESS[token] = value
+    return value
 
 
 #: glibc ``mallopt`` settings of a worker process (ours, measured on the unit-cell ensemble, issue 13):
@@ -239,6 +281,30 @@ def ensemble_counts(n: int, workers: int | None) -> tuple[int, int]:
     return int(n), int(workers)
 
 
+def task_sizes(n: int, workers: int, chunk: int | None = None) -> list[int]:
+    """How many of ``n`` items each task of :func:`run_tasks` gets, in submission order.
+
+    ``chunk`` items a task if given; otherwise guided self-scheduling: each task takes
+    ``ceil(left / (2 workers))`` of the items left (at least 2, our choice), so the first tasks
+    are large (few round trips) and the last ones small, and the workers finish within about
+    one small task of each other however their speeds differ (a shared machine).
+
+    Examples
+    --------
+    >>> task_sizes(200, 2)
+    [50, 38, 28, 21, 16, 12, 9, 7, 5, 4, 3, 2, 2, 2, 1]
+    >>> task_sizes(10, 2, chunk=4)
+    [4, 4, 2]
+    """
+    sizes: list[int] = []
+    left = int(n)
+    while left > 0:
+        size = int(chunk) if chunk else max(2, -(-left // (2 * max(1, int(workers)))))
+        sizes.append(min(size, left))
+        left -= sizes[-1]
+    return sizes
+
+
 def run_tasks(
     task: Callable[[list], list],
     items: list,
@@ -254,7 +320,8 @@ def run_tasks(
     ``task(some_items)`` returns one result per item, a tuple whose first entry is the item's
     index in ``items``; it must be picklable (a module-level function or a ``functools.partial``
     of one) for an executor.  In the calling process (``workers=1``, no scheduler) every item is
-    its own task; else ``chunk`` items a task (default: about 4 tasks per worker).  An error or
+    its own task; else ``chunk`` items a task (default: :func:`task_sizes`, large tasks first and
+    small ones last).  An error or
     an interrupt cancels the tasks not yet started; the pool is shut down and a client made
     from an address is closed in every case.
 
@@ -284,8 +351,8 @@ def run_tasks(
                 if callback:
                     callback(done, n)
         else:
-            size = chunk or max(1, -(-n // (4 * nw)))
-            futs = [ex.submit(task, items[a : a + size]) for a in range(0, n, size)]
+            bounds = np.cumsum([0, *task_sizes(n, nw, chunk)])
+            futs = [ex.submit(task, items[a:b]) for a, b in zip(bounds[:-1].tolist(), bounds[1:].tolist())]
             for fut in cf.as_completed(futs):
                 for r in fut.result():
                     results[r[0]] = r
@@ -346,7 +413,7 @@ def run_ensemble(
     callback : callable(done, total), optional
         Called in the calling process as specimens complete.
     chunk : int, optional
-        Specimens per task (default: about 4 tasks per worker).
+        Specimens per task (default: :func:`task_sizes`, large tasks first and small ones last).
     connect_timeout : float
         Seconds to wait for a Dask scheduler given by address.
     periodic : bool
@@ -372,7 +439,7 @@ def run_ensemble(
     items = [(k, seeds[k], paths[k]) for k in range(n)]
     t0 = time.perf_counter()
     results, kind, nw = run_tasks(
-        partial(_chunk, topology, grid, spacing, procedure, keep_trial, periodic),
+        partial(_chunk, _PerProcess(topology), grid, spacing, procedure, keep_trial, periodic),
         items,
         workers=workers,
         scheduler=scheduler,
