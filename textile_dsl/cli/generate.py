@@ -36,7 +36,8 @@ def tune_allocator() -> bool:
     time of a 100 x 100 mm panel, see docs/performance.md).  This raises glibc's
     M_MMAP_THRESHOLD / M_TRIM_THRESHOLD (as ``MALLOC_MMAP_THRESHOLD_=1073741824
     MALLOC_TRIM_THRESHOLD_=2147483647`` would) and turns numpy's huge-page advice off (as
-    ``NUMPY_MADVISE_HUGEPAGE=0``), for this process only; the library never does it.
+    ``NUMPY_MADVISE_HUGEPAGE=0``), for this process only; the library does it only in the worker
+    processes it starts itself (ensembles, :func:`textile_dsl.stats.ensemble.run_tasks`).
     Returns True when the glibc part applied, False otherwise.
     """
     try:
