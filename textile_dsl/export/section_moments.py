@@ -60,7 +60,10 @@ def moments_from_records(
         a_lo = zlo - zc[key]
         a_hi = zhi - zc[key]
         crr = np.bincount(key, weights=w * (dr * dr + drho * drho / 12.0), minlength=nkeys) / area
-        czz = np.bincount(key, weights=drho * (a_hi**3 - a_lo**3) / 3.0, minlength=nkeys) / area
+        # cubes as products: numpy's power of a negative base is ~100 ns per element here and its
+        # last bits depend on the CPU's SIMD variant; a * a * a is fast and the same everywhere
+        cubes = a_hi * a_hi * a_hi - a_lo * a_lo * a_lo
+        czz = np.bincount(key, weights=drho * cubes / 3.0, minlength=nkeys) / area
         crz = np.bincount(key, weights=drho * dr * 0.5 * (a_hi * a_hi - a_lo * a_lo), minlength=nkeys) / area
         half_tr = 0.5 * (crr + czz)
         rad = np.sqrt((0.5 * (crr - czz)) ** 2 + crz * crz)
