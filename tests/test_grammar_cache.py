@@ -187,18 +187,24 @@ def test_the_oldest_trees_beyond_the_limit_are_removed(cache, monkeypatch, tmp_p
     assert len(list(cache.glob("syntax-*.pickle"))) == 2
 
 
-def test_a_second_process_does_not_import_lark(cache):
+def _two_processes(code: str, cache) -> list[str]:
+    """The standard output of ``python -c code`` run twice in fresh processes sharing ``cache``."""
     import subprocess
     import sys
 
-    code = "import sys, textile_dsl; textile_dsl.load('angle_interlock'); print('lark' in sys.modules)"
     env = {**os.environ, "TEXTILE_DSL_CACHE_DIR": str(cache)}
-    out = [
+    return [
         subprocess.run(
             [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
         ).stdout
         for _ in range(2)
     ]
+
+
+def test_a_second_process_does_not_import_lark(cache):
+
+    code = "import sys, textile_dsl; textile_dsl.load('angle_interlock'); print('lark' in sys.modules)"
+    out = _two_processes(code, cache)
     assert out == ["True\n", "False\n"]
 
 
@@ -289,8 +295,6 @@ def test_a_foreign_corrupt_or_mismatched_model_is_not_used(cache):
 
 
 def test_the_key_holds_the_language_modules_and_a_second_process_imports_no_validation(cache):
-    import subprocess
-    import sys
 
     from textile_dsl.language import parser
 
@@ -302,11 +306,5 @@ def test_the_key_holds_the_language_modules_and_a_second_process_imports_no_vali
         "import sys, textile_dsl; textile_dsl.load('angle_interlock');"
         "print('textile_dsl.language.validate' in sys.modules, 'lark' in sys.modules)"
     )
-    env = {**os.environ, "TEXTILE_DSL_CACHE_DIR": str(cache)}
-    out = [
-        subprocess.run(
-            [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-        ).stdout
-        for _ in range(2)
-    ]
+    out = _two_processes(code, cache)
     assert out == ["True True\n", "False False\n"]
